@@ -91,9 +91,21 @@ std::optional<InitResult> Initializer::addFix(const InitFix& fix, const ImuBuffe
   const double speed = v_w.head<2>().norm();
   // The heading of a slow, noisy track is garbage: ask for twice the fit's noise too.
   if (speed < options_.init_min_speed_mps || (!fix.has_velocity && speed < 2.0 * sigma_v)) return std::nullopt;
-  if (!fix.has_velocity && imu.isStationary(fix.t_ns, std::max(1.0, options_.init_static_s), options_.stationary_gyro_radps,
-                                            options_.stationary_accel_mps2, options_.imu.gyro_white_radps_sqrthz,
-                                            options_.imu.accel_white_mps2_sqrthz)) {
+  // ... but a quiet IMU cannot veto a track the receiver itself calls unambiguous:
+  // a smooth constant-speed drive is quiet too. The track is unambiguous when the
+  // speed exceeds 3 sigma of the endpoint-difference velocity from the RECEIVER's
+  // covariances (correlated receiver errors fool the fit's residual sigma_v: a
+  // parked receiver drifting 1.5 m/s shows sigma_v 0.14 m/s, but < 1 sigma here).
+  const InitFix& first = fixes_.front();
+  const double span_s = nsToSeconds(fix.t_ns - first.t_ns);
+  const double sigma_v_rx =
+      std::sqrt(first.cov_w_m2.topLeftCorner<2, 2>().trace() + fix.cov_w_m2.topLeftCorner<2, 2>().trace()) /
+      std::max(span_s, 1e-3);
+  const bool unambiguous = speed > 3.0 * sigma_v_rx;
+  if (!fix.has_velocity && !unambiguous &&
+      imu.isStationary(fix.t_ns, std::max(1.0, options_.init_static_s), options_.stationary_gyro_radps,
+                       options_.stationary_accel_mps2, options_.imu.gyro_white_radps_sqrthz,
+                       options_.imu.accel_white_mps2_sqrthz)) {
     return std::nullopt;
   }
 

@@ -61,7 +61,7 @@ EstimatorOptions allChanged() {
   o.reintegrate_bias_threshold = 0.01;
   o.max_propagation_s = 6.0;
   o.max_imu_gap_s = 0.25;
-  o.init_min_speed_mps = 1.0;
+  o.init_min_speed_mps = 1.5;
   o.init_min_fixes = 4;
   o.init_yaw_sigma_rad = 0.3;
   o.init_static_s = 1.0;

@@ -63,7 +63,7 @@ struct EstimatorOptions {
   double max_imu_gap_s = 0.5;              // IMU gaps longer than this break propagation, s
 
   // --- cold start ---
-  double init_min_speed_mps = 2.0;         // speed needed between fixes to take yaw from motion, m/s
+  double init_min_speed_mps = 1.0;         // speed needed between fixes to take yaw from motion, m/s
   int init_min_fixes = 3;                  // fixes needed before yaw is taken
   double init_yaw_sigma_rad = 0.2;         // yaw prior sigma after motion init, rad
   double init_static_s = 0.5;              // IMU averaging window for roll/pitch, s

@@ -1,0 +1,80 @@
+// Initializer (cold start) decisions on hand-made inputs: a quiet IMU (as on a
+// smooth constant-speed drive, or at rest) with receiver fixes that show either
+// an unambiguous track or a parked receiver's correlated drift.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <optional>
+#include <random>
+
+#include "estimator/imu_buffer.h"
+#include "estimator/initializer.h"
+
+namespace rtfgo {
+namespace {
+
+const Eigen::Vector3d kG_w(0.0, 0.0, -9.8);
+
+// A perfectly quiet IMU, level, body x forward (R_v_b = identity): what a car
+// cruising on a smooth road and a parked car both look like to the accelerometer.
+ImuBuffer quietImu(double duration_s, std::mt19937* rng) {
+  std::normal_distribution<double> n(0.0, 1e-4);
+  ImuBuffer imu;
+  for (int k = 0; k <= static_cast<int>(duration_s * 100.0); ++k) {
+    ImuSample s;
+    s.t_ns = secondsToNs(0.01 * k);
+    s.f_b = -kG_w + Eigen::Vector3d(n(*rng), n(*rng), n(*rng));
+    s.w_b = Eigen::Vector3d(n(*rng), n(*rng), n(*rng));
+    imu.push(s);
+  }
+  return imu;
+}
+
+// Feeds 1 Hz fixes on a straight east-going track of the given speed (receiver
+// sigma 4.5 m horizontal, 7.5 m vertical) plus a slowly varying error common to
+// neighbouring epochs; returns the time of the first initialization, if any.
+std::optional<double> firstInit(double speed_mps, double drift_mps, int seconds) {
+  std::mt19937 rng(3);
+  const ImuBuffer imu = quietImu(seconds + 1.0, &rng);
+  EstimatorOptions o;
+  Initializer init(o, kG_w);
+  std::normal_distribution<double> n(0.0, 0.05);  // small white part; the rest is correlated
+  for (int k = 1; k <= seconds; ++k) {
+    InitFix f;
+    f.t_ns = secondsToNs(k);
+    f.z_w = Eigen::Vector3d((speed_mps + drift_mps) * k + n(rng), n(rng), n(rng));
+    f.cov_w_m2 = Eigen::Vector3d(4.5 * 4.5, 4.5 * 4.5, 7.5 * 7.5).asDiagonal();
+    auto r = init.addFix(f, imu);
+    if (r) {
+      // Yaw from the track: body x points east.
+      const Eigen::Vector3d fwd_w = r->x0.q_w_b * Eigen::Vector3d::UnitX();
+      EXPECT_NEAR(std::atan2(fwd_w.y(), fwd_w.x()), 0.0, 0.05);
+      return static_cast<double>(k);
+    }
+  }
+  return std::nullopt;
+}
+
+TEST(Initializer, QuietImuDoesNotVetoAnUnambiguousTrack) {
+  // 11 m/s over a 4 s fit window = 44 m, ~7 sigma of the receiver's noise: the
+  // IMU is quiet only because the road is smooth.
+  const auto t = firstInit(11.0, 0.0, 12);
+  ASSERT_TRUE(t.has_value()) << "a clear 11 m/s track never initialized";
+  EXPECT_LE(*t, 6.0);
+}
+
+TEST(Initializer, QuietImuVetoesAParkedReceiversDrift) {
+  // A parked receiver whose fixes drift 1.5 m/s in one direction (correlated
+  // multipath): the fit's residual sigma is tiny, but against the receiver's
+  // covariance the displacement is within noise, so the quiet IMU vetoes it.
+  EXPECT_FALSE(firstInit(0.0, 1.5, 12).has_value());
+}
+
+TEST(Initializer, ModerateSpeedWithQuietImuWaits) {
+  // 3 m/s = 12 m over the window: below 3 sigma of the receiver's noise, so a
+  // quiet IMU still vetoes (the track could be drift).
+  EXPECT_FALSE(firstInit(3.0, 0.0, 12).has_value());
+}
+
+}  // namespace
+}  // namespace rtfgo
