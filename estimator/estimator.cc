@@ -214,7 +214,7 @@ struct Estimator::Impl {
     Matrix15d P;
     smoother->predict(preintegrate(fix.t_ns), &x, &P);
     x.t_ns = fix.t_ns;
-    x.p_w_b = m.z_w - x.q_w_b * options.l_b_ant_m;
+    x.p_w_b = m.z_w - x.q_w_b * smoother->leverArm();
     double sv = 5.0;
     if (recent_fixes.size() >= 2) {
       const InitFix& a = recent_fixes[recent_fixes.size() - 2];
@@ -320,8 +320,9 @@ struct Estimator::Impl {
     const Eigen::Matrix3d R_w_b = x_pred.q_w_b.toRotationMatrix();
     Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
     H.block<3, 3>(0, kIdxP).setIdentity();
-    H.block<3, 3>(0, kIdxTheta) = -R_w_b * so3::hat(options.l_b_ant_m);
-    const Eigen::Vector3d nu = m.z_w - (x_pred.p_w_b + R_w_b * options.l_b_ant_m);
+    const Eigen::Vector3d l_b_ant = smoother->leverArm();
+    H.block<3, 3>(0, kIdxTheta) = -R_w_b * so3::hat(l_b_ant);
+    const Eigen::Vector3d nu = m.z_w - (x_pred.p_w_b + R_w_b * l_b_ant);
     const Eigen::Matrix3d S = H * P_pred * H.transpose() + m.cov_w_m2;
     summary.nis = nu.dot(S.ldlt().solve(nu));
     bool accept = true;
@@ -501,5 +502,8 @@ void Estimator::origin(double* lat_deg, double* lon_deg, double* h_m) const {
 }
 const EstimatorOptions& Estimator::options() const { return impl_->options; }
 Estimator::Counters Estimator::counters() const { return impl_->counters; }
+Eigen::Vector3d Estimator::antennaLeverArm() const {
+  return impl_->smoother ? impl_->smoother->leverArm() : impl_->options.l_b_ant_m;
+}
 
 }  // namespace rtfgo

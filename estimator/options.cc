@@ -55,6 +55,8 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.lever("l_b_out_m", o.l_b_out_m);
   v.rotation("R_v_b", o.R_v_b);
   v.flag("earth_rotation", o.earth_rotation);
+  v.flag("estimate_lever_arm", o.estimate_lever_arm);
+  v.real("lever_arm_sigma_m", o.lever_arm_sigma_m, "m", Rule::kPositive);
   // --- GNSS position factor ---
   v.real("gnss_cov_scale", o.gnss_cov_scale, "1", Rule::kPositive);
   v.real("gnss_min_sigma_m", o.gnss_min_sigma_m, "m", Rule::kNonNegative);

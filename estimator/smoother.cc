@@ -24,9 +24,13 @@ struct FixedLagSmoother::Node {
   int gnss_seq = 0;  // GNSS epochs up to and including this node
   double pose[kPoseSize];
   double sb[kSpeedBiasSize];
+  double lever[kLeverArmSize];  // the lever-arm node only (kLeverArmStateId)
   NavState x_cache;  // pose/sb as a value, refreshed after each solve
   Matrix15d P = Matrix15d::Identity();
   bool smoothed_released = false;
+  double* data(BlockKind kind) {
+    return kind == BlockKind::kPose ? pose : kind == BlockKind::kSpeedBias ? sb : lever;
+  }
   void sync() {
     x_cache.fromBlocks(pose, sb);
     x_cache.t_ns = t_ns;
@@ -46,6 +50,8 @@ struct FixedLagSmoother::FactorRecord {
 
 namespace {
 
+// Explicit state id of the graph-wide lever-arm block (node ids count from 0).
+constexpr std::int64_t kLeverArmStateId = -2;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) {
@@ -87,7 +93,7 @@ Matrix15d symmetrize(const Matrix15d& P) { return 0.5 * (P + P.transpose()); }
 }  // namespace
 
 FixedLagSmoother::FixedLagSmoother(const EstimatorOptions& options, const Eigen::Vector3d& g_w)
-    : options_(options), g_w_(g_w) {
+    : options_(options), g_w_(g_w), lever_estimate_(options.l_b_ant_m) {
   problem_options_.enable_fast_removal = true;
   problem_options_.manifold_ownership = ceres::TAKE_OWNERSHIP;
   clear();
@@ -100,10 +106,18 @@ const Matrix15d& FixedLagSmoother::newestCovariance() const { return nodes_.back
 TimeNs FixedLagSmoother::newestTime() const { return nodes_.back()->t_ns; }
 std::int64_t FixedLagSmoother::newestId() const { return nodes_.back()->id; }
 
+Eigen::Vector3d FixedLagSmoother::leverArm() const {
+  return lever_ ? Eigen::Vector3d(Eigen::Map<const Eigen::Vector3d>(lever_->lever)) : lever_estimate_;
+}
+
 void FixedLagSmoother::clear() {
+  // The lever arm estimate survives a reset (it is a property of the vehicle);
+  // its graph block and prior are rebuilt by initialize().
+  lever_estimate_ = leverArm();
   factors_.clear();
   problem_ = std::make_unique<ceres::Problem>(problem_options_);
   nodes_.clear();
+  lever_.reset();
   gnss_epochs_ = 0;
 }
 
@@ -111,7 +125,7 @@ void FixedLagSmoother::addFactor(ceres::CostFunction* cost, ceres::LossFunction*
                                  std::vector<std::pair<Node*, BlockKind>> blocks,
                                  std::shared_ptr<Preintegration> pre) {
   std::vector<double*> ptrs;
-  for (auto& b : blocks) ptrs.push_back(b.second == BlockKind::kPose ? b.first->pose : b.first->sb);
+  for (auto& b : blocks) ptrs.push_back(b.first->data(b.second));
   auto rec = std::make_unique<FactorRecord>();
   rec->rid = problem_->AddResidualBlock(cost, loss, ptrs);
   rec->cost = cost;
@@ -137,6 +151,17 @@ void FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool 
   nodes_.push_back(std::move(node));
   problem_->AddParameterBlock(n->pose, kPoseSize, new PoseManifold());
   problem_->AddParameterBlock(n->sb, kSpeedBiasSize);
+  if (options_.estimate_lever_arm) {
+    // One lever-arm block for the whole graph with the configured prior
+    // l_b_ant_m ± lever_arm_sigma_m (never marginalized: it touches no node).
+    lever_ = std::make_unique<Node>();
+    lever_->id = kLeverArmStateId;
+    Eigen::Map<Eigen::Vector3d>(lever_->lever) = lever_estimate_;
+    problem_->AddParameterBlock(lever_->lever, kLeverArmSize);
+    addFactor(new LinearPriorFactor({BlockKind::kLeverArm}, {Eigen::VectorXd(options_.l_b_ant_m)},
+                                    Eigen::Matrix3d::Identity() / options_.lever_arm_sigma_m, Eigen::VectorXd::Zero(3)),
+              nullptr, {{lever_.get(), BlockKind::kLeverArm}});
+  }
   // Prior: r = L⁻¹ (x ⊟ x0) with P0 = L Lᵀ, so rᵀr = δxᵀ P0⁻¹ δx.
   const Eigen::LLT<Eigen::MatrixXd> llt(n->P);
   Eigen::MatrixXd J = llt.matrixL().solve(Eigen::MatrixXd::Identity(15, 15));
@@ -183,13 +208,20 @@ void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurem
     ceres::LossFunction* loss = nullptr;
     if (options_.gnss_loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options_.gnss_loss_scale);
     if (options_.gnss_loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options_.gnss_loss_scale);
-    addFactor(new GnssPositionFactor(gnss->z_w, gnss->cov_w_m2, options_.l_b_ant_m), loss, {{n, BlockKind::kPose}});
+    const Eigen::Vector3d l_b_ant = leverArm();
+    if (lever_) {
+      addFactor(new GnssPositionLeverFactor(gnss->z_w, gnss->cov_w_m2), loss,
+                {{n, BlockKind::kPose}, {lever_.get(), BlockKind::kLeverArm}});
+    } else {
+      addFactor(new GnssPositionFactor(gnss->z_w, gnss->cov_w_m2, l_b_ant), loss, {{n, BlockKind::kPose}});
+    }
+    // (The filter covariance treats the lever arm as known.)
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(3, 15);
     H.block<3, 3>(0, kIdxP) = Eigen::Matrix3d::Identity();
-    H.block<3, 3>(0, kIdxTheta) = -R_w_b * so3::hat(options_.l_b_ant_m);
+    H.block<3, 3>(0, kIdxTheta) = -R_w_b * so3::hat(l_b_ant);
     kalmanUpdate(n, H, gnss->cov_w_m2);
     if (options_.gnss_velocity && gnss->has_velocity) {
-      addFactor(new GnssVelocityFactor(gnss->z_v_w, gnss->cov_v_w, options_.l_b_ant_m, gnss->w_b_radps),
+      addFactor(new GnssVelocityFactor(gnss->z_v_w, gnss->cov_v_w, l_b_ant, gnss->w_b_radps),
                 loss ? (options_.gnss_loss == RobustLoss::kHuber
                             ? static_cast<ceres::LossFunction*>(new ceres::HuberLoss(options_.gnss_loss_scale))
                             : new ceres::CauchyLoss(options_.gnss_loss_scale))
@@ -320,7 +352,7 @@ void FixedLagSmoother::marginalizeOldest(UpdateSummary* summary) {
     for (std::size_t b = 0; b < blocks.size(); ++b) {
       if (blocks[b].state_id == n->id && blocks[b].kind == kind) return static_cast<int>(b);
     }
-    blocks.push_back(MargBlock{n->id, kind, kind == BlockKind::kPose ? n->pose : n->sb, n == k});
+    blocks.push_back(MargBlock{n->id, kind, n->data(kind), n == k});
     return static_cast<int>(blocks.size()) - 1;
   };
   for (auto& rec : factors_) {
@@ -351,6 +383,7 @@ void FixedLagSmoother::marginalizeOldest(UpdateSummary* summary) {
   if (prior.ok() && !prior->kept.empty() && prior->J.rows() > 0) {
     std::vector<std::pair<Node*, BlockKind>> kept;
     for (int idx : prior->kept) {
+      if (lever_ && blocks[idx].state_id == lever_->id) kept.emplace_back(lever_.get(), blocks[idx].kind);
       for (auto& n : nodes_) {
         if (n->id == blocks[idx].state_id) kept.emplace_back(n.get(), blocks[idx].kind);
       }

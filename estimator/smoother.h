@@ -91,6 +91,9 @@ class FixedLagSmoother {
   void finish();
 
   int windowSize() const { return static_cast<int>(nodes_.size()); }
+  // The antenna lever arm in use: the online estimate when estimate_lever_arm
+  // is on (after the last solve), else options.l_b_ant_m. Body frame, m.
+  Eigen::Vector3d leverArm() const;
 
  private:
   struct Node;
@@ -110,6 +113,8 @@ class FixedLagSmoother {
   ceres::Problem::Options problem_options_;
   std::unique_ptr<ceres::Problem> problem_;
   std::deque<std::unique_ptr<Node>> nodes_;
+  std::unique_ptr<Node> lever_;     // lever-arm block holder (estimate_lever_arm), not a window node
+  Eigen::Vector3d lever_estimate_;  // kept across clear()
   std::vector<std::unique_ptr<FactorRecord>> factors_;
   std::int64_t next_id_ = 0;
   int gnss_epochs_ = 0;  // GNSS epochs seen since initialize()

@@ -35,6 +35,8 @@ std::vector<Binding> bindings(EstimatorOptions& o) {
       {"l_b_out_m", Kind::kVec3, &o.l_b_out_m},
       {"R_v_b", Kind::kMat3, &o.R_v_b},
       {"earth_rotation", Kind::kBool, &o.earth_rotation},
+      {"estimate_lever_arm", Kind::kBool, &o.estimate_lever_arm},
+      {"lever_arm_sigma_m", Kind::kReal, &o.lever_arm_sigma_m},
       {"gnss_cov_scale", Kind::kReal, &o.gnss_cov_scale},
       {"gnss_min_sigma_m", Kind::kReal, &o.gnss_min_sigma_m},
       {"gnss_loss", Kind::kLoss, &o.gnss_loss},

@@ -38,6 +38,8 @@ EstimatorOptions allChanged() {
   o.l_b_out_m = Eigen::Vector3d(0.0, 0.0, 0.14);
   o.R_v_b << -0.98866, -0.092586, 0.118231, -0.093239, 0.995644, 0.0, -0.117716, -0.011024, -0.992986;
   o.earth_rotation = true;
+  o.estimate_lever_arm = true;
+  o.lever_arm_sigma_m = 0.2;
   o.gnss_cov_scale = 1.5;
   o.gnss_min_sigma_m = 0.1;
   o.gnss_loss = RobustLoss::kCauchy;

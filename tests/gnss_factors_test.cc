@@ -86,6 +86,20 @@ TEST(GnssPositionFactor, JacobiansMatchNumeric) {
   }
 }
 
+TEST(GnssPositionLeverFactor, JacobiansMatchNumericAndEqualsFixedLeverFactor) {
+  std::mt19937 rng(13);
+  for (int trial = 0; trial < 10; ++trial) {
+    const std::vector<double> pose = randomPose(rng);
+    const Eigen::Vector3d z = randomVec(rng, 50.0), l = randomVec(rng, 2.0);
+    const Eigen::Matrix3d cov = randomSpd(rng, 0.5);
+    GnssPositionLeverFactor f(z, cov);
+    expectJacobiansMatch(f, {pose, {l.x(), l.y(), l.z()}}, {true, false}, 1e-7);
+    // With the lever block at l it is the fixed-lever factor.
+    const GnssPositionFactor g(z, cov, l);
+    EXPECT_LT((evalResidual(f, {pose, {l.x(), l.y(), l.z()}}) - evalResidual(g, {pose})).norm(), 1e-12);
+  }
+}
+
 TEST(GnssPositionFactor, CreateRejectsBadData) {
   const Eigen::Vector3d z(1, 2, 3), l(0.1, 0, 0);
   EXPECT_TRUE(GnssPositionFactor::create(z, Eigen::Matrix3d::Identity(), l).ok());

@@ -37,6 +37,8 @@ std::vector<Case> cases() {
       {"l_b_out_m", [](O o) { o.l_b_out_m = Eigen::Vector3d(0.0, 0.0, 0.14); }, [](O o) { o.l_b_out_m = Eigen::Vector3d(1000.0, 0, 0); }},
       {"R_v_b", [](O o) { o.R_v_b << 0, 1, 0, 1, 0, 0, 0, 0, -1; }, [](O o) { o.R_v_b = Eigen::Vector3d(1, 1, -1).asDiagonal(); }},
       {"earth_rotation", [](O o) { o.earth_rotation = true; }, nullptr},
+      {"estimate_lever_arm", [](O o) { o.estimate_lever_arm = true; }, nullptr},
+      {"lever_arm_sigma_m", [](O o) { o.lever_arm_sigma_m = 1.0; }, [](O o) { o.lever_arm_sigma_m = 0.0; }},
       {"gnss_cov_scale", [](O o) { o.gnss_cov_scale = 1.0; }, [](O o) { o.gnss_cov_scale = 0.0; }},
       {"gnss_min_sigma_m", [](O o) { o.gnss_min_sigma_m = 0.0; }, [](O o) { o.gnss_min_sigma_m = -0.1; }},
       {"gnss_loss", [](O o) { o.gnss_loss = RobustLoss::kCauchy; }, [](O o) { o.gnss_loss = static_cast<RobustLoss>(7); }},

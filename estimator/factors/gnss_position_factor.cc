@@ -68,4 +68,33 @@ bool GnssPositionFactor::Evaluate(double const* const* parameters, double* resid
   return true;
 }
 
+GnssPositionLeverFactor::GnssPositionLeverFactor(const Eigen::Vector3d& z_w, const Eigen::Matrix3d& cov_w_m2)
+    : z_w_(z_w), W_(Eigen::Matrix3d::Zero()) {
+  const bool ok = z_w.allFinite() && whiteningFromCovariance(cov_w_m2, &W_);
+  assert(ok && "GnssPositionLeverFactor: finite fix and SPD covariance required");
+  (void)ok;
+}
+
+bool GnssPositionLeverFactor::Evaluate(double const* const* parameters, double* residuals,
+                                       double** jacobians) const {
+  const Eigen::Map<const Eigen::Vector3d> p_w_b(parameters[0]);
+  const Eigen::Map<const Eigen::Quaterniond> q_w_b(parameters[0] + 3);
+  const Eigen::Vector3d l_b_ant = Eigen::Map<const Eigen::Vector3d>(parameters[1]);
+  const Eigen::Matrix3d R_w_b = q_w_b.toRotationMatrix();
+  Eigen::Map<Eigen::Vector3d> r(residuals);
+  r = W_ * (p_w_b + R_w_b * l_b_ant - z_w_);
+  if (jacobians == nullptr) return true;
+  if (jacobians[0] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 3, kPoseSize, Eigen::RowMajor>> J(jacobians[0]);
+    J.block<3, 3>(0, 0) = W_;                                // J_r_δp
+    J.block<3, 3>(0, 3) = -W_ * R_w_b * so3::hat(l_b_ant);   // J_r_δθ
+    J.col(6).setZero();                                      // lifted
+  }
+  if (jacobians[1] != nullptr) {
+    Eigen::Map<Eigen::Matrix<double, 3, kLeverArmSize, Eigen::RowMajor>> J(jacobians[1]);
+    J = W_ * R_w_b;                                          // J_r_l
+  }
+  return true;
+}
+
 }  // namespace rtfgo

@@ -52,4 +52,21 @@ class GnssPositionFactor : public ceres::SizedCostFunction<3, kPoseSize> {
   Eigen::Vector3d l_b_ant_;
 };
 
+// The same fix with the lever arm as an estimated block (online calibration,
+// options.estimate_lever_arm): parameters [pose (7), l_b_ant (3)],
+//   e = p_w_b + R_w_b l − z_w,   r = W e,
+//   J_r_δp = W,   J_r_δθ = −W R hat(l),   J_r_l = W R   (e is linear in l).
+class GnssPositionLeverFactor : public ceres::SizedCostFunction<3, kPoseSize, kLeverArmSize> {
+ public:
+  // Caller guarantees a finite z_w and an SPD cov_w_m2 (asserted).
+  GnssPositionLeverFactor(const Eigen::Vector3d& z_w, const Eigen::Matrix3d& cov_w_m2);
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d z_w_;
+  Eigen::Matrix3d W_;  // sqrt information, 1/m
+};
+
 }  // namespace rtfgo

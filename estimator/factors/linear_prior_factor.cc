@@ -43,13 +43,12 @@ bool LinearPriorFactor::Evaluate(double const* const* parameters, double* residu
     const double* x = parameters[i];
     const int c = tangent_offset_[i];
     double* Ji = (jacobians != nullptr) ? jacobians[i] : nullptr;
-    if (kinds_[i] == BlockKind::kSpeedBias) {
+    if (kinds_[i] != BlockKind::kPose) {
       // Euclidean: δ = x − x0, d δ / d δx = I.
-      const Eigen::Map<const Eigen::Matrix<double, kSpeedBiasSize, 1>> xv(x);
-      r.noalias() += J_.middleCols<kSpeedBiasSize>(c) * (xv - x0_[i]);
-      if (Ji != nullptr) {
-        Eigen::Map<RowMajorMatrix>(Ji, m, kSpeedBiasSize) = J_.middleCols<kSpeedBiasSize>(c);
-      }
+      const int n = ambientSize(kinds_[i]);
+      const Eigen::Map<const Eigen::VectorXd> xv(x, n);
+      r.noalias() += J_.middleCols(c, n) * (xv - x0_[i]);
+      if (Ji != nullptr) Eigen::Map<RowMajorMatrix>(Ji, m, n) = J_.middleCols(c, n);
       continue;
     }
     // Pose: δ = [p − p0, φ], φ = Log(q0⁻¹ q) (pose_manifold.h).

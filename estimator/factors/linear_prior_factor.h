@@ -2,7 +2,7 @@
 // a list of blocks from their linearization points,
 //   r = r0 + J · [x_1 ⊟ x0_1; …; x_n ⊟ x0_n],
 // with ⊟ the pose Minus of pose_manifold.h (pose blocks, tangent 6) or plain
-// subtraction (speed-bias blocks, tangent 9). Used as the initial prior
+// subtraction (speed-bias blocks, tangent 9; lever-arm blocks, tangent 3). Used as the initial prior
 // (J = sqrt information, r0 = 0) and for marginalization priors (r0, J from
 // marginalization.h).
 //
@@ -21,13 +21,15 @@
 
 namespace rtfgo {
 
-enum class BlockKind { kPose, kSpeedBias };  // pose: ambient 7 / tangent 6; speed-bias: 9 / 9
+// pose: ambient 7 / tangent 6; speed-bias: 9 / 9; lever arm (the antenna
+// lever arm l_b_ant when estimated online, one block for the whole graph): 3 / 3.
+enum class BlockKind { kPose, kSpeedBias, kLeverArm };
 
 constexpr int ambientSize(BlockKind kind) {
-  return kind == BlockKind::kPose ? kPoseSize : kSpeedBiasSize;
+  return kind == BlockKind::kPose ? kPoseSize : kind == BlockKind::kSpeedBias ? kSpeedBiasSize : kLeverArmSize;
 }
 constexpr int tangentSize(BlockKind kind) {
-  return kind == BlockKind::kPose ? kPoseTangentSize : kSpeedBiasSize;
+  return kind == BlockKind::kPose ? kPoseTangentSize : ambientSize(kind);
 }
 
 class LinearPriorFactor : public ceres::CostFunction {

@@ -81,6 +81,9 @@ class Estimator {
                  gnss_gated = 0, nodes = 0, resets = 0;
   };
   Counters counters() const;
+  // The antenna lever arm in use, body frame, m: the online estimate with
+  // options.estimate_lever_arm, else options.l_b_ant_m.
+  Eigen::Vector3d antennaLeverArm() const;
 
  private:
   explicit Estimator(const EstimatorOptions& options);

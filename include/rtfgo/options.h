@@ -30,6 +30,8 @@ struct EstimatorOptions {
   Eigen::Vector3d l_b_out_m = Eigen::Vector3d::Zero();     // output reference point lever arm, body frame, m (0 = IMU)
   Eigen::Matrix3d R_v_b = Eigen::Matrix3d::Identity();      // body -> vehicle FRD rotation
   bool earth_rotation = false;            // compensate Earth rotation in preintegration
+  bool estimate_lever_arm = false;        // estimate l_b_ant_m online (one block; prior l_b_ant_m +- lever_arm_sigma_m)
+  double lever_arm_sigma_m = 0.5;         // per-axis prior sigma of the estimated lever arm, m
 
   // --- GNSS position factor ---
   double gnss_cov_scale = 2.0;            // receiver covariance multiplier (paper: x2), 1

@@ -159,6 +159,7 @@ int main(int argc, char** argv) {
     j["gnss_fixes"] = res.gnss_fixes;
     j["gnss_gated"] = res.gnss_gated;
     j["resets"] = res.resets;
+    j["lever_arm_m"] = {res.lever_arm_m.x(), res.lever_arm_m.y(), res.lever_arm_m.z()};
     j["outputs"] = res.outputs.size();
     j["wall_time_s"] = res.wall_time_s;
     j["update_ms"] = {{"mean", mean_ms}, {"median", 1e3 * percentile(res.update_times_s, 0.5)},

@@ -89,6 +89,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
 
   auto record = [&](const std::vector<UpdateSummary>& summaries) {
     for (const UpdateSummary& s : summaries) {
+      res.updates.push_back(s);
       if (s.from_gnss && s.total_time_s > 0.0) res.update_times_s.push_back(s.total_time_s);
       res.build_time_s += s.build_time_s;
       res.solve_time_s += s.solve_time_s;
@@ -152,6 +153,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   res.gnss_rejected = static_cast<std::size_t>(n.gnss_rejected_input);
   res.gnss_gated = static_cast<std::size_t>(n.gnss_gated);
   res.resets = static_cast<std::size_t>(n.resets);
+  res.lever_arm_m = est.antennaLeverArm();
 
   // Score against the truth when the dataset has it.
   Result<std::vector<io::TruthSample>> truth = io::readTruthCsv(c.dataset_dir + "/truth.csv");
