@@ -78,6 +78,7 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.integer("smoothing_latency", o.smoothing_latency, "GNSS epochs", 0);
   v.real("max_node_interval_s", o.max_node_interval_s, "s", Rule::kPositive);
   v.integer("max_iterations", o.max_iterations, "iterations", 1);
+  v.flag("chain_solver", o.chain_solver);
   v.real("solver_function_tolerance", o.solver_function_tolerance, "1", Rule::kPositive);
   v.real("max_solve_time_s", o.max_solve_time_s, "s", Rule::kPositive);
   v.real("reintegrate_bias_threshold", o.reintegrate_bias_threshold, "rad/s | m/s^2", Rule::kNonNegative);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "estimator/chain_solver.h"
 #include "estimator/factors/bias_factor.h"
 #include "estimator/factors/gnss_position_factor.h"
 #include "estimator/factors/gnss_velocity_factor.h"
@@ -314,6 +315,45 @@ void FixedLagSmoother::reintegrateIfNeeded() {
 }
 
 bool FixedLagSmoother::solve(UpdateSummary* summary) {
+  if (options_.chain_solver && !lever_) {
+    // The window is a chain (chain_solver.h): solve it directly; Ceres below
+    // is the fallback (and the solver when the lever-arm block is estimated).
+    std::vector<double*> poses, sbs;
+    for (auto& n : nodes_) {
+      poses.push_back(n->pose);
+      sbs.push_back(n->sb);
+    }
+    auto index = [this](const Node* n) {
+      for (std::size_t i = 0; i < nodes_.size(); ++i) {
+        if (nodes_[i].get() == n) return static_cast<int>(i);
+      }
+      return -1;
+    };
+    std::vector<ChainFactor> chain;
+    chain.reserve(factors_.size());
+    for (const auto& rec : factors_) {
+      ChainFactor f{rec->cost, rec->loss, {}};
+      for (const auto& b : rec->blocks) f.blocks.push_back(ChainBlock{index(b.first), b.second});
+      chain.push_back(std::move(f));
+    }
+    ChainSolverOptions co;
+    co.max_iterations = options_.max_iterations;
+    co.function_tolerance = options_.solver_function_tolerance;
+    co.max_time_s = options_.max_solve_time_s;
+    const ChainSolverSummary cs = solveChain(poses, sbs, chain, co);
+    if (cs.usable) {
+      summary->iterations = cs.iterations;
+      summary->initial_cost = cs.initial_cost;
+      summary->final_cost = cs.final_cost;
+      summary->termination = cs.termination;
+      summary->solver_usable = true;
+      for (auto& n : nodes_) {
+        Eigen::Map<Eigen::Quaterniond>(n->pose + 3).normalize();
+        n->sync();
+      }
+      return true;
+    }
+  }
   ceres::Solver::Options o;
   // Linear solver chosen by measurement (rtfgo-replay on drive-0708 coast, lag 10 s,
   // median update): SPARSE_NORMAL_CHOLESKY 0.66 ms, DENSE_SCHUR 0.74 ms, SPARSE_SCHUR

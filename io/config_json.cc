@@ -55,6 +55,7 @@ std::vector<Binding> bindings(EstimatorOptions& o) {
       {"smoothing_latency", Kind::kInt, &o.smoothing_latency},
       {"max_node_interval_s", Kind::kReal, &o.max_node_interval_s},
       {"max_iterations", Kind::kInt, &o.max_iterations},
+      {"chain_solver", Kind::kBool, &o.chain_solver},
       {"solver_function_tolerance", Kind::kReal, &o.solver_function_tolerance},
       {"max_solve_time_s", Kind::kReal, &o.max_solve_time_s},
       {"reintegrate_bias_threshold", Kind::kReal, &o.reintegrate_bias_threshold},

@@ -58,6 +58,7 @@ EstimatorOptions allChanged() {
   o.smoothing_latency = 2;
   o.max_node_interval_s = 0.5;
   o.max_iterations = 20;
+  o.chain_solver = false;
   o.solver_function_tolerance = 1e-8;
   o.max_solve_time_s = 0.1;
   o.reintegrate_bias_threshold = 0.01;

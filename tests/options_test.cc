@@ -57,6 +57,7 @@ std::vector<Case> cases() {
       {"smoothing_latency", [](O o) { o.smoothing_latency = 3; }, [](O o) { o.smoothing_latency = -1; }},
       {"max_node_interval_s", [](O o) { o.max_node_interval_s = 0.5; }, [](O o) { o.max_node_interval_s = 0.0; }},
       {"max_iterations", [](O o) { o.max_iterations = 4; }, [](O o) { o.max_iterations = 0; }},
+      {"chain_solver", [](O o) { o.chain_solver = false; }, nullptr},
       {"solver_function_tolerance", [](O o) { o.solver_function_tolerance = 1e-8; }, [](O o) { o.solver_function_tolerance = -1e-6; }},
       {"max_solve_time_s", [](O o) { o.max_solve_time_s = 0.02; }, [](O o) { o.max_solve_time_s = kInf; }},
       {"reintegrate_bias_threshold", [](O o) { o.reintegrate_bias_threshold = 0.0; }, [](O o) { o.reintegrate_bias_threshold = -0.1; }},

@@ -56,6 +56,7 @@ struct EstimatorOptions {
   int smoothing_latency = 0;               // tau, GNSS epochs folded in before a state is reported
   double max_node_interval_s = 1.0;        // insert intermediate nodes in outages longer than this, s
   int max_iterations = 10;                 // solver iterations per update
+  bool chain_solver = true;                // block-tridiagonal Levenberg-Marquardt on the window (false: ceres::Solve)
   double solver_function_tolerance = 1e-6; // relative cost change to stop, 1
   double max_solve_time_s = 0.05;          // wall-time cap per solve, s
   double reintegrate_bias_threshold = 0.02;// re-preintegrate when |Δb| exceeds this (gyro rad/s, accel m/s^2 scaled)

@@ -159,6 +159,9 @@ int main(int argc, char** argv) {
     j["gnss_fixes"] = res.gnss_fixes;
     j["gnss_gated"] = res.gnss_gated;
     j["resets"] = res.resets;
+    j["update_time_sums_s"] = {{"build", res.build_time_s}, {"solve", res.solve_time_s},
+                               {"marginalization", res.marginalization_time_s}};
+    j["solver_iterations"] = res.solver_iterations;
     j["lever_arm_m"] = {res.lever_arm_m.x(), res.lever_arm_m.y(), res.lever_arm_m.z()};
     j["outputs"] = res.outputs.size();
     j["wall_time_s"] = res.wall_time_s;
