@@ -23,13 +23,15 @@ double percentile(std::vector<double> v, double p) {
   return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
 }
 
-// Arg: lag in s (0 = infinite). Counters: per-update median / p99 / mean in ms.
+// Args: lag in s (0 = infinite); solver (1 = chain solver, the default; 0 =
+// ceres::Solve). Counters: per-update median / p99 / mean in ms.
 void BM_UrbanNavUpdate(benchmark::State& state) {
   rtfgo::replay::ReplayConfig c;
   c.dataset_dir = sharedData() + "/urbannav-hk-mu1";
   c.config_path = std::string(RTFGO_SOURCE_DIR) + "/config/estimator.json";
   c.lag_s = state.range(0) > 0 ? static_cast<double>(state.range(0)) : std::numeric_limits<double>::infinity();
   c.tau = 0;
+  if (state.range(1) == 0) c.config_overrides_json = R"({"chain_solver": false})";
   std::vector<double> all;
   double wall = 0.0;
   for (auto _ : state) {
@@ -49,6 +51,10 @@ void BM_UrbanNavUpdate(benchmark::State& state) {
   state.counters["update_mean_ms"] = 1e3 * mean;
   state.counters["replay_wall_s"] = wall / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_UrbanNavUpdate)->Arg(10)->Arg(30)->Arg(50)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_UrbanNavUpdate)
+    ->ArgsProduct({{10, 30, 50}, {1, 0}})
+    ->ArgNames({"lag_s", "chain"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
 
 }  // namespace

@@ -25,6 +25,11 @@ Result<EstimatorOptions> buildOptions(const ReplayConfig& c, const io::DatasetIn
     if (!loaded.ok()) return loaded.status();
     o = loaded.value();
   }
+  if (!c.config_overrides_json.empty()) {
+    Result<EstimatorOptions> over = io::parseEstimatorOptions(c.config_overrides_json, o);
+    if (!over.ok()) return over.status();
+    o = over.value();
+  }
   // Dataset facts: lever arms, IMU frame, and (on request) its noise figures.
   o.l_b_ant_m = info.l_b_ant_m;
   o.R_v_b = info.R_v_b;

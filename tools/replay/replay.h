@@ -18,6 +18,7 @@ struct ReplayConfig {
   std::string dataset_dir;                 // folder with imu.csv, gnss*.pos, truth.csv, dataset.json
   std::string gnss_path;                   // GNSS input file (default: <dataset>/gnss.pos)
   std::string config_path;                 // estimator JSON config (default: built-in defaults)
+  std::string config_overrides_json;       // JSON object of estimator keys applied over the config (benchmarks, sweeps)
   std::optional<int> tau;                  // override smoothing_latency, GNSS epochs
   std::optional<double> lag_s;             // override lag, s
   std::optional<double> max_propagation_s; // override propagation cap, s
