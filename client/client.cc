@@ -1,245 +1,315 @@
-// rtfgo::Client over cpp-httplib: URL parsing, the request/retry loop and the
-// per-session sequence numbers. Wire format: client/wire.h.
+// rtfgo::Client: picks the transport from the URL (client/transport.h), owns
+// the per-session sequence numbers and the estimate subscriptions (DDS: the
+// transport's estimate stream, handed to a dispatcher thread so callbacks may
+// call the client; HTTP: a poller thread with its own connection).
 #include "rtfgo/client.h"
 
-#include <Eigen/Core>  // before httplib.h (house rule)
-// clang-format off
-#include <httplib.h>
-// clang-format on
-
 #include <algorithm>
-#include <cctype>
+#include <atomic>
 #include <chrono>
-#include <cstdio>
+#include <condition_variable>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <thread>
 
+#include "client/transport.h"
 #include "client/wire.h"
 
 namespace rtfgo {
-namespace {
 
-// "http://HOST:PORT[/]" -> host, port. false if malformed.
-bool parseUrl(const std::string& url, std::string* host, int* port) {
-  const std::string scheme = "http://";
+using client_internal::Route;
+using client_internal::Transport;
+
+namespace {
+constexpr std::size_t kMaxQueuedEstimates = 65536;  // DDS dispatcher backlog (then the oldest are dropped)
+
+// "dds://N" -> N (0..232); false if malformed.
+bool parseDdsUrl(const std::string& url, int* domain) {
+  const std::string scheme = "dds://";
   if (url.compare(0, scheme.size(), scheme) != 0) return false;
   std::string rest = url.substr(scheme.size());
   while (!rest.empty() && rest.back() == '/') rest.pop_back();
-  const std::size_t colon = rest.rfind(':');
-  if (colon == std::string::npos || colon == 0 || rest.find('/') != std::string::npos) return false;
-  *host = rest.substr(0, colon);
-  const std::string p = rest.substr(colon + 1);
-  if (p.empty() || p.size() > 5 || p.find_first_not_of("0123456789") != std::string::npos) return false;
-  *port = std::stoi(p);
-  return *port > 0 && *port < 65536;
+  if (rest.empty() || rest.size() > 3 || rest.find_first_not_of("0123456789") != std::string::npos) return false;
+  *domain = std::stoi(rest);
+  return *domain <= 232;
 }
-
-// Query times are GPS seconds; print enough digits for the ns.
-std::string seconds(TimeNs t_ns) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.9f", nsToSeconds(t_ns));
-  return buf;
-}
-
-const char* kindName(TrajectoryKind k) { return k == TrajectoryKind::kRealtime ? "realtime" : "smoothed"; }
-const char* formatName(TrajectoryFormat f) {
-  switch (f) {
-    case TrajectoryFormat::kJson: return "json";
-    case TrajectoryFormat::kCsv: return "csv";
-    case TrajectoryFormat::kPos: return "pos";
-    case TrajectoryFormat::kGeoJson: return "geojson";
-  }
-  return "json";
-}
-
-struct Reply {
-  int status = 0;
-  std::string body;
-  int attempts = 0;
-};
-
 }  // namespace
 
 class Client::Impl {
  public:
-  Impl(const std::string& url, ClientOptions o) : options_(std::move(o)) {
-    valid_ = parseUrl(url, &host_, &port_);
-    if (!valid_) return;
-    http_ = std::make_unique<httplib::Client>(host_, port_);
-    http_->set_tcp_nodelay(true);
-    http_->set_keep_alive(true);
-    const auto split = [](double s, time_t* sec, time_t* usec) {
-      s = std::max(0.001, s);
-      *sec = static_cast<time_t>(s);
-      *usec = static_cast<time_t>((s - static_cast<double>(*sec)) * 1e6);
-    };
-    time_t s = 0, us = 0;
-    split(options_.connect_timeout_s, &s, &us);
-    http_->set_connection_timeout(s, us);
-    split(options_.read_timeout_s, &s, &us);
-    http_->set_read_timeout(s, us);
-    http_->set_write_timeout(s, us);
-    if (!options_.bearer_token.empty()) http_->set_bearer_token_auth(options_.bearer_token.c_str());
-    url_ = url;
+  Impl(const std::string& url, ClientOptions o) : url_(url), options_(std::move(o)) {
+    int domain = 0;
+    if (url.compare(0, 6, "dds://") == 0) {
+      kind_ = TransportKind::kDds;
+      if (!parseDdsUrl(url, &domain)) {
+        init_ = Status(StatusCode::kInvalidArgument, "client: malformed URL '" + url + "' (want dds://DOMAIN, 0..232)");
+        return;
+      }
+      std::unique_ptr<Transport> http;
+      if (!options_.http_url.empty()) http = client_internal::makeHttpTransport(options_.http_url, options_);
+      Result<std::unique_ptr<Transport>> t = client_internal::makeDdsTransport(domain, options_, std::move(http));
+      if (!t.ok()) {
+        init_ = t.status();
+        return;
+      }
+      transport_ = std::move(t.value());
+      transport_->setEstimateSink([this](const std::string& vid, const Estimate& e) { enqueue(vid, e); });
+    } else {
+      transport_ = client_internal::makeHttpTransport(url, options_);
+      init_ = transport_->initStatus();  // a malformed URL
+    }
   }
 
-  // One request with retries on transient failure: no response (connection
-  // refused / dropped / timed out), 429, 503. The body is re-sent unchanged,
-  // so an ingest retry carries the same seq and the server deduplicates it.
-  Result<Reply> request(const char* method, const std::string& path, const std::string& body = "") {
-    if (!valid_) return Status(StatusCode::kInvalidArgument, "client: malformed URL '" + url_ + "' (want http://HOST:PORT)");
-    const int attempts = std::max(1, options_.max_attempts);
-    double wait_s = options_.backoff_initial_s;
-    std::string last_error;
-    for (int a = 1; a <= attempts; ++a) {
-      if (a > 1) {
-        std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));
-        wait_s = std::min(options_.backoff_max_s, 2.0 * wait_s);
-        std::lock_guard<std::mutex> l(stats_mu_);
-        ++retries_;
-      }
-      httplib::Result r = send(method, path, body);
-      if (!r) {
-        last_error = "no response from " + url_ + path + ": " + httplib::to_string(r.error());
-        continue;
-      }
-      if (r->status == 429 || r->status == 503) {
-        last_error = client_wire::errorStatus(r->status, r->body).message();
-        continue;
-      }
-      return Reply{r->status, r->body, a};
-    }
-    return Status(StatusCode::kIoError, "gave up after " + std::to_string(attempts) + " attempts: " + last_error);
+  ~Impl() {
+    shutdown();
+    joinThreads(true);
+    if (transport_) transport_->setEstimateSink(nullptr);
   }
+
+  Status usable() const {
+    if (closed_.load()) return Status(StatusCode::kFailedPrecondition, "client: shut down");
+    return init_;
+  }
+  Transport& transport() { return *transport_; }
+  TransportKind kind() const { return kind_; }
+  const Status& initStatus() const { return init_; }
+  std::uint64_t retries() const { return transport_ ? transport_->retries() : 0; }
 
   std::uint64_t nextSeq(const std::string& vehicle_id) {
-    std::lock_guard<std::mutex> l(stats_mu_);
+    std::lock_guard<std::mutex> l(seq_mu_);
     return ++seq_[vehicle_id];
   }
   void resetSeq(const std::string& vehicle_id) {
-    std::lock_guard<std::mutex> l(stats_mu_);
+    std::lock_guard<std::mutex> l(seq_mu_);
     seq_[vehicle_id] = 0;
   }
-  std::uint64_t retries() const {
-    std::lock_guard<std::mutex> l(stats_mu_);
-    return retries_;
+
+  Result<SubscriptionId> subscribe(const std::string& vehicle_id, EstimateKind kind, EstimateCallback cb) {
+    if (Status s = usable(); !s.ok()) return s;
+    if (kind == EstimateKind::kFinal) return Status(StatusCode::kInvalidArgument, "subscribe: kCurrent or kSmoothed");
+    if (!cb) return Status(StatusCode::kInvalidArgument, "subscribe: empty callback");
+    auto sub = std::make_shared<Sub>();
+    sub->vehicle_id = vehicle_id;
+    sub->kind = kind;
+    sub->cb = std::move(cb);
+    std::lock_guard<std::mutex> l(subs_mu_);
+    sub->id = ++last_sub_id_;
+    subs_[sub->id] = sub;
+    if (kind_ == TransportKind::kDds && !dispatcher_.joinable()) dispatcher_ = std::thread([this] { dispatchLoop(); });
+    if (kind_ == TransportKind::kHttp && !poller_.joinable()) {
+      ClientOptions po = options_;
+      po.max_attempts = 1;  // the next poll is the retry
+      poll_transport_ = client_internal::makeHttpTransport(url_, po);
+      poller_ = std::thread([this] { pollLoop(); });
+    }
+    return sub->id;
+  }
+
+  Status unsubscribe(SubscriptionId id) {
+    std::shared_ptr<Sub> sub;
+    {
+      std::lock_guard<std::mutex> l(subs_mu_);
+      const auto it = subs_.find(id);
+      if (it == subs_.end()) return Status(StatusCode::kNotFound, "no subscription " + std::to_string(id));
+      sub = it->second;
+      subs_.erase(it);
+    }
+    // Waits out a callback running on another thread (re-entrant from inside one).
+    std::lock_guard<std::recursive_mutex> l(cb_mu_);
+    sub->active = false;
+    return Status::Ok();
+  }
+
+  void shutdown() {
+    closed_ = true;
+    {
+      std::lock_guard<std::mutex> l(subs_mu_);
+      subs_.clear();
+      stop_ = true;
+    }
+    wake_.notify_all();
+    joinThreads(false);
+  }
+
+  // From inside a callback the calling thread cannot join itself: it ends
+  // after the callback returns, and the destructor joins it.
+  void joinThreads(bool destructor) {
+    for (std::thread* t : {&dispatcher_, &poller_}) {
+      if (!t->joinable()) continue;
+      if (t->get_id() != std::this_thread::get_id()) t->join();
+      else if (destructor) t->detach();  // the client destroyed from its own callback: nothing left to join
+    }
   }
 
  private:
-  httplib::Result send(const char* method, const std::string& path, const std::string& body) {
-    std::lock_guard<std::mutex> l(http_mu_);  // httplib::Client: one request at a time
-    const std::string m = method;
-    if (m == "GET") return http_->Get(path.c_str());
-    if (m == "DELETE") return http_->Delete(path.c_str());
-    return http_->Post(path.c_str(), body, "application/json");
+  struct Sub {
+    SubscriptionId id = 0;
+    std::string vehicle_id;
+    EstimateKind kind = EstimateKind::kCurrent;
+    EstimateCallback cb;
+    bool active = true;                 // guarded by cb_mu_
+    std::optional<TimeNs> last_t_ns;    // HTTP polling: newest delivered
+  };
+
+  std::vector<std::shared_ptr<Sub>> matching(const std::string& vid, EstimateKind kind) {
+    std::vector<std::shared_ptr<Sub>> out;
+    std::lock_guard<std::mutex> l(subs_mu_);
+    for (const auto& [id, s] : subs_) {
+      if (s->vehicle_id == vid && s->kind == kind) out.push_back(s);
+    }
+    return out;
   }
 
+  void call(const std::shared_ptr<Sub>& s, const Estimate& e) {
+    std::lock_guard<std::recursive_mutex> l(cb_mu_);
+    if (s->active && !closed_.load()) s->cb(s->vehicle_id, e);
+  }
+
+  // DDS reader thread -> queue (never calls back on that thread: a callback
+  // calling the client would wait for answers only that thread can take).
+  void enqueue(const std::string& vid, const Estimate& e) {
+    std::lock_guard<std::mutex> l(subs_mu_);
+    if (subs_.empty() || stop_) return;
+    if (queue_.size() >= kMaxQueuedEstimates) queue_.pop_front();
+    queue_.emplace_back(vid, e);
+    wake_.notify_all();
+  }
+
+  void dispatchLoop() {
+    for (;;) {
+      std::pair<std::string, Estimate> item;
+      {
+        std::unique_lock<std::mutex> l(subs_mu_);
+        wake_.wait(l, [&] { return stop_ || !queue_.empty(); });
+        if (stop_) return;
+        item = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      for (const auto& s : matching(item.first, item.second.kind)) call(s, item.second);
+    }
+  }
+
+  void pollLoop() {
+    const auto period = std::chrono::duration<double>(1.0 / std::max(1e-3, options_.poll_rate_hz));
+    auto next = std::chrono::steady_clock::now();
+    for (;;) {
+      std::vector<std::shared_ptr<Sub>> subs;
+      {
+        std::unique_lock<std::mutex> l(subs_mu_);
+        wake_.wait_until(l, next, [&] { return stop_; });
+        if (stop_) return;
+        for (const auto& [id, s] : subs_) subs.push_back(s);
+      }
+      next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
+      next = std::max(next, std::chrono::steady_clock::now());  // no burst after a slow round
+      for (const auto& s : subs) poll(s);
+    }
+  }
+
+  // One poll of one subscription; delivers what is newer than last_t_ns.
+  void poll(const std::shared_ptr<Sub>& s) {
+    if (s->kind == EstimateKind::kCurrent) {
+      Result<Estimate> e = poll_transport_->estimate(s->vehicle_id, std::nullopt);
+      if (!e.ok() || (s->last_t_ns && e->t_ns <= *s->last_t_ns)) return;
+      s->last_t_ns = e->t_ns;
+      call(s, e.value());
+      return;
+    }
+    std::optional<TimeNs> from;
+    if (s->last_t_ns) from = *s->last_t_ns + 1;
+    Result<std::vector<Estimate>> tr = poll_transport_->trajectory(s->vehicle_id, TrajectoryKind::kSmoothed, from, std::nullopt);
+    if (!tr.ok()) return;
+    for (const Estimate& e : tr.value()) {
+      if (s->last_t_ns && e.t_ns <= *s->last_t_ns) continue;
+      s->last_t_ns = e.t_ns;
+      call(s, e);
+    }
+  }
+
+  std::string url_;
   ClientOptions options_;
-  bool valid_ = false;
-  std::string url_, host_;
-  int port_ = 0;
-  std::mutex http_mu_;
-  std::unique_ptr<httplib::Client> http_;
-  mutable std::mutex stats_mu_;
+  TransportKind kind_ = TransportKind::kHttp;
+  Status init_;
+  std::unique_ptr<Transport> transport_;
+  std::unique_ptr<Transport> poll_transport_;
+  std::atomic<bool> closed_{false};
+
+  std::mutex seq_mu_;
   std::map<std::string, std::uint64_t> seq_;  // last seq used per vehicle
-  std::uint64_t retries_ = 0;
+
+  std::mutex subs_mu_;  // subs_, queue_, stop_
+  std::condition_variable wake_;
+  std::map<SubscriptionId, std::shared_ptr<Sub>> subs_;
+  SubscriptionId last_sub_id_ = 0;
+  std::deque<std::pair<std::string, Estimate>> queue_;
+  bool stop_ = false;
+  std::recursive_mutex cb_mu_;  // held while a callback runs
+  std::thread dispatcher_, poller_;
 };
 
 Client::Client(const std::string& url, ClientOptions options) : impl_(std::make_unique<Impl>(url, std::move(options))) {}
 Client::~Client() = default;
 
-namespace {
-// Percent-encodes everything but RFC 3986 unreserved characters.
-std::string sessionPath(const std::string& vehicle_id) {
-  std::string out = "/v1/sessions/";
-  for (const unsigned char c : vehicle_id) {
-    if (std::isalnum(c) != 0 || c == '-' || c == '_' || c == '.' || c == '~') {
-      out += static_cast<char>(c);
-    } else {
-      char buf[4];
-      std::snprintf(buf, sizeof(buf), "%%%02X", c);
-      out += buf;
-    }
-  }
-  return out;
-}
-
-// 2xx -> the reply, else the server's error as a Status.
-Result<Reply> expectOk(Result<Reply> r) {
-  if (!r.ok()) return r;
-  if (r->status < 200 || r->status >= 300) return client_wire::errorStatus(r->status, r->body);
-  return r;
-}
-}  // namespace
-
 Status Client::createSession(const std::string& vehicle_id, const std::string& options_json) {
+  if (Status s = impl_->usable(); !s.ok()) return s;
   Result<std::string> body = client_wire::sessionBody(vehicle_id, options_json);
   if (!body.ok()) return body.status();
-  Result<Reply> r = expectOk(impl_->request("POST", "/v1/sessions", body.value()));
-  if (!r.ok()) return r.status();
-  impl_->resetSeq(vehicle_id);
-  return Status::Ok();
+  Status s = impl_->transport().createSession(vehicle_id, body.value());
+  if (s.ok()) impl_->resetSeq(vehicle_id);
+  return s;
 }
 
 Status Client::deleteSession(const std::string& vehicle_id) {
-  Result<Reply> r = expectOk(impl_->request("DELETE", sessionPath(vehicle_id)));
-  return r.ok() ? Status::Ok() : r.status();
+  if (Status s = impl_->usable(); !s.ok()) return s;
+  return impl_->transport().deleteSession(vehicle_id);
 }
-
-namespace {
-Result<IngestReply> ackOf(Result<Reply> r) {
-  r = expectOk(std::move(r));
-  if (!r.ok()) return r.status();
-  Result<IngestReply> a = client_wire::parseAck(r->body);
-  if (a.ok()) a->attempts = r->attempts;
-  return a;
-}
-}  // namespace
 
 Result<IngestReply> Client::sendImu(const std::string& vehicle_id, const std::vector<ImuSample>& samples) {
-  const std::string body = client_wire::batchBody(impl_->nextSeq(vehicle_id), samples, {}, "samples", "", false);
-  return ackOf(impl_->request("POST", sessionPath(vehicle_id) + "/imu", body));
+  if (Status s = impl_->usable(); !s.ok()) return s;
+  return impl_->transport().ingest(vehicle_id, Route::kImu, [&] { return impl_->nextSeq(vehicle_id); }, samples, {},
+                                   false);
 }
 
 Result<IngestReply> Client::sendGnss(const std::string& vehicle_id, const std::vector<GnssFix>& fixes) {
-  const std::string body = client_wire::batchBody(impl_->nextSeq(vehicle_id), {}, fixes, "", "fixes", false);
-  return ackOf(impl_->request("POST", sessionPath(vehicle_id) + "/gnss", body));
+  if (Status s = impl_->usable(); !s.ok()) return s;
+  return impl_->transport().ingest(vehicle_id, Route::kGnss, [&] { return impl_->nextSeq(vehicle_id); }, {}, fixes,
+                                   false);
 }
 
 Result<IngestReply> Client::sendMeasurements(const std::string& vehicle_id, const std::vector<ImuSample>& imu,
                                              const std::vector<GnssFix>& gnss, bool end_of_stream) {
-  const std::string body = client_wire::batchBody(impl_->nextSeq(vehicle_id), imu, gnss, "imu", "gnss", end_of_stream);
-  return ackOf(impl_->request("POST", sessionPath(vehicle_id) + "/measurements", body));
+  if (Status s = impl_->usable(); !s.ok()) return s;
+  return impl_->transport().ingest(vehicle_id, Route::kMixed, [&] { return impl_->nextSeq(vehicle_id); }, imu, gnss,
+                                   end_of_stream);
 }
 
 Result<IngestReply> Client::finish(const std::string& vehicle_id) { return sendMeasurements(vehicle_id, {}, {}, true); }
 
 Result<Estimate> Client::estimate(const std::string& vehicle_id, std::optional<TimeNs> t_ns) {
-  std::string path = sessionPath(vehicle_id) + "/estimate";
-  if (t_ns) path += "?t=" + seconds(*t_ns);
-  Result<Reply> r = expectOk(impl_->request("GET", path));
-  if (!r.ok()) return r.status();
-  return client_wire::parseEstimate(r->body);
-}
-
-Result<std::string> Client::trajectoryText(const std::string& vehicle_id, TrajectoryKind kind, TrajectoryFormat format,
-                                           std::optional<TimeNs> from_ns, std::optional<TimeNs> to_ns) {
-  std::string path = sessionPath(vehicle_id) + "/trajectory?kind=" + kindName(kind) + "&format=" + formatName(format);
-  if (from_ns) path += "&from=" + seconds(*from_ns);
-  if (to_ns) path += "&to=" + seconds(*to_ns);
-  Result<Reply> r = expectOk(impl_->request("GET", path));
-  if (!r.ok()) return r.status();
-  return std::move(r.value().body);
+  if (Status s = impl_->usable(); !s.ok()) return s;
+  return impl_->transport().estimate(vehicle_id, t_ns);
 }
 
 Result<std::vector<Estimate>> Client::trajectory(const std::string& vehicle_id, TrajectoryKind kind,
                                                  std::optional<TimeNs> from_ns, std::optional<TimeNs> to_ns) {
-  Result<std::string> body = trajectoryText(vehicle_id, kind, TrajectoryFormat::kJson, from_ns, to_ns);
-  if (!body.ok()) return body.status();
-  return client_wire::parseTrajectory(body.value());
+  if (Status s = impl_->usable(); !s.ok()) return s;
+  return impl_->transport().trajectory(vehicle_id, kind, from_ns, to_ns);
 }
 
+Result<std::string> Client::trajectoryText(const std::string& vehicle_id, TrajectoryKind kind, TrajectoryFormat format,
+                                           std::optional<TimeNs> from_ns, std::optional<TimeNs> to_ns) {
+  if (Status s = impl_->usable(); !s.ok()) return s;
+  return impl_->transport().trajectoryText(vehicle_id, kind, format, from_ns, to_ns);
+}
+
+Result<SubscriptionId> Client::subscribe(const std::string& vehicle_id, EstimateKind kind, EstimateCallback callback) {
+  return impl_->subscribe(vehicle_id, kind, std::move(callback));
+}
+Status Client::unsubscribe(SubscriptionId id) { return impl_->unsubscribe(id); }
+void Client::shutdown() { impl_->shutdown(); }
+TransportKind Client::transport() const { return impl_->kind(); }
+Status Client::initStatus() const { return impl_->initStatus(); }
 std::uint64_t Client::retries() const { return impl_->retries(); }
 
 }  // namespace rtfgo

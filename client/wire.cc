@@ -164,7 +164,7 @@ Result<std::vector<Estimate>> parseTrajectory(const std::string& body) {
   return out;
 }
 
-Status errorStatus(int http_status, const std::string& body) {
+Status statusFromHttp(int http_status, const std::string& message) {
   StatusCode code = StatusCode::kInternal;
   switch (http_status) {
     case 400: code = StatusCode::kInvalidArgument; break;
@@ -174,17 +174,22 @@ Status errorStatus(int http_status, const std::string& body) {
     case 422: code = StatusCode::kInvalidArgument; break;
     default: break;
   }
-  std::string message = "HTTP " + std::to_string(http_status);
+  const bool glued = !message.empty() && message[0] == ':';
+  return Status(code, "HTTP " + std::to_string(http_status) + (message.empty() || glued ? "" : " ") + message);
+}
+
+Status errorStatus(int http_status, const std::string& body) {
+  std::string message;
   const json j = parse(body);
   if (j.is_object() && j.contains("error") && j["error"].is_object()) {
     const json& e = j["error"];
-    message += " " + str(e, "code") + ": " + str(e, "message");
+    message = str(e, "code") + ": " + str(e, "message");
     const std::string field = str(e, "field");
     if (!field.empty()) message += " (field '" + field + "')";
   } else if (!body.empty()) {
-    message += ": " + body.substr(0, 200);
+    message = ": " + body.substr(0, 200);  // "HTTP 500: body"
   }
-  return Status(code, message);
+  return statusFromHttp(http_status, message);
 }
 
 }  // namespace rtfgo::client_wire

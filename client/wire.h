@@ -26,5 +26,8 @@ Result<std::vector<Estimate>> parseTrajectory(const std::string& body);
 // A Status from a non-2xx reply: the server's {"error": {code, message, field}}
 // when present, else the raw body; the code is mapped from the HTTP status.
 Status errorStatus(int http_status, const std::string& body);
+// The same from an HTTP-equivalent status and the server's "code: message"
+// (the DDS acks and replies carry those): "HTTP <status> <message>".
+Status statusFromHttp(int http_status, const std::string& message);
 
 }  // namespace rtfgo::client_wire

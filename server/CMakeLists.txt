@@ -12,15 +12,13 @@ foreach(opt json_codec.cc http_server.cc)
   endif()
 endforeach()
 
-# DDS: types generated from proto/rtfgo.idl into a small C library (generated
-# code is compiled without our -Werror flags).
-find_package(CycloneDDS REQUIRED)
+# DDS: the shared wire layer (proto/CMakeLists.txt: IDL types, QoS, the
+# embedded loopback-only config) - also used by the client and the tools.
 set(RTFGO_SERVER_DDS OFF)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_adapter.cc)
-  idlc_generate(TARGET rtfgo_dds_idl FILES ${PROJECT_SOURCE_DIR}/proto/rtfgo.idl DEFAULT_EXTENSIBILITY final)
-  add_library(rtfgo_dds_types STATIC)
-  target_link_libraries(rtfgo_dds_types PRIVATE rtfgo_dds_idl PUBLIC CycloneDDS::ddsc)
-  target_include_directories(rtfgo_dds_types PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+  if(NOT TARGET rtfgo_dds_wire)
+    add_subdirectory(${PROJECT_SOURCE_DIR}/proto ${PROJECT_BINARY_DIR}/proto)
+  endif()
   list(APPEND RTFGO_SERVER_CORE_SOURCES dds_adapter.cc)
   set(RTFGO_SERVER_DDS ON)
 endif()
@@ -32,7 +30,7 @@ target_link_libraries(rtfgo_server_core
   PUBLIC rtfgo::estimator rtfgo::io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads
   PRIVATE rtfgo_warnings)
 if(RTFGO_SERVER_DDS)
-  target_link_libraries(rtfgo_server_core PUBLIC rtfgo_dds_types)
+  target_link_libraries(rtfgo_server_core PUBLIC rtfgo::dds_wire)
   add_dependencies(rtfgo_server_core rtfgo_dds_idl_generate)
   target_compile_definitions(rtfgo_server_core PUBLIC RTFGO_HAVE_DDS=1)
 endif()
@@ -40,13 +38,9 @@ endif()
 add_executable(rtfgo-server main.cc)
 target_link_libraries(rtfgo-server PRIVATE rtfgo::server rtfgo_warnings)
 
-# Loopback load benchmark (prints figures; not a test). Needs the simulator
-# (rtfgo_sim, defined later in tests/; resolved at generate time).
-if(RTFGO_BUILD_TESTS)
-  add_executable(rtfgo-server-load load_bench.cc)
-  target_link_libraries(rtfgo-server-load PRIVATE rtfgo::server rtfgo_sim rtfgo_warnings)
-  if(RTFGO_SERVER_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_load_bench.cc)
-    add_executable(rtfgo-server-dds-load dds_load_bench.cc)
-    target_link_libraries(rtfgo-server-dds-load PRIVATE rtfgo::server rtfgo_sim rtfgo_warnings)
-  endif()
+# rtfgo-load (tools/load): the load tester; it spawns this server in-process
+# and needs the simulator (rtfgo_sim, defined later in tests/; resolved at
+# generate time) and the DDS wire layer.
+if(RTFGO_BUILD_TESTS AND RTFGO_SERVER_DDS AND EXISTS ${PROJECT_SOURCE_DIR}/tools/load/CMakeLists.txt)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tools/load ${CMAKE_CURRENT_BINARY_DIR}/load)
 endif()

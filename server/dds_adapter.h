@@ -3,6 +3,9 @@
 // vehicle_id, RELIABLE, KEEP_ALL within resource limits). Outputs:
 // rtfgo_estimate_current (KEEP_LAST 1), rtfgo_estimate_smoothed (KEEP_LAST 64),
 // rtfgo_ingest_ack (KEEP_LAST 16), all RELIABLE and VOLATILE (proto/README.md).
+// Session control and queries: rtfgo_session_request in, rtfgo_session_reply
+// out (create / delete / estimate / trajectory, answered on the reader thread).
+// Topic names, QoS, the embedded config and conversions: proto/dds_wire.h.
 //
 // Network: loopback only by default. The Cyclone config is embedded (interface
 // config.dds_interface = "lo", multicast off, unicast peer 127.0.0.1) and passed
@@ -11,29 +14,23 @@
 // embedded XML entirely (an operator's explicit choice).
 #pragma once
 
-#include <dds/dds.h>
-
 #include <atomic>
+#include <map>
 #include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "proto/dds_wire.h"
 #include "server/service.h"
 
 namespace rtfgo::server {
 
-namespace dds_names {
-constexpr const char* kImuTopic = "rtfgo_imu_batch";
-constexpr const char* kGnssTopic = "rtfgo_gnss_batch";
-constexpr const char* kCurrentTopic = "rtfgo_estimate_current";
-constexpr const char* kSmoothedTopic = "rtfgo_estimate_smoothed";
-constexpr const char* kAckTopic = "rtfgo_ingest_ack";
-}  // namespace dds_names
-
-// QoS of each topic (callers dds_delete_qos() the result). Clients use the same.
-dds_qos_t* ddsInputQos();
-dds_qos_t* ddsOutputQos(int history_depth);
+// The names and QoS live in the shared wire layer (proto/dds_wire.h); these
+// aliases keep the adapter's older spelling working.
+namespace dds_names = rtfgo::dds_wire::topics;
+inline dds_qos_t* ddsInputQos() { return dds_wire::inputQos(); }
+inline dds_qos_t* ddsOutputQos(int history_depth) { return dds_wire::outputQos(history_depth); }
 
 class DdsAdapter {
  public:
@@ -58,12 +55,24 @@ class DdsAdapter {
   void takeImu(std::vector<Received>* out);
   void takeGnss(std::vector<Received>* out);
   void submit(const std::string& vehicle_id, IngestBatch batch);
+  void takeRequests();
+  void answer(const rtfgo_dds_SessionRequest& req);
 
   Service* service_;
   dds_domainid_t domain_id_ = 0;
-  dds_entity_t domain_ = 0, participant_ = 0, waitset_ = 0, guard_ = 0;
-  dds_entity_t imu_reader_ = 0, gnss_reader_ = 0, imu_cond_ = 0, gnss_cond_ = 0;
-  dds_entity_t current_writer_ = 0, smoothed_writer_ = 0, ack_writer_ = 0;
+  std::unique_ptr<dds_wire::Participant> participant_;
+  dds_entity_t waitset_ = 0, guard_ = 0;
+  dds_entity_t imu_reader_ = 0, gnss_reader_ = 0, request_reader_ = 0, imu_cond_ = 0, gnss_cond_ = 0, request_cond_ = 0;
+  dds_entity_t current_writer_ = 0, smoothed_writer_ = 0, ack_writer_ = 0, reply_writer_ = 0;
+  // The last reply per client id: a re-sent request (same id) is answered
+  // again from here instead of being applied twice. Reader thread only.
+  struct CachedReply {
+    std::uint64_t request_id = 0;
+    int status = 0;
+    std::string error_code, message;
+    std::vector<rtfgo_dds_Estimate> estimates;
+  };
+  std::map<std::string, CachedReply> replies_;
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> received_{0};
   std::thread thread_;

@@ -6,6 +6,8 @@
 
 #include "server/http_server.h"
 
+#include <sys/socket.h>
+
 #include <cmath>
 #include <limits>
 
@@ -59,6 +61,13 @@ HttpServer::HttpServer(Service* service) : service_(service), http_(std::make_un
   http_->set_write_timeout(sec, usec);
   http_->set_keep_alive_timeout(static_cast<time_t>(std::ceil(c.http_keep_alive_s)));
   http_->set_keep_alive_max_count(1000000);
+  // cpp-httplib (Debian's compiled 0.11.4) listens with a backlog of 5: a few
+  // hundred vehicles connecting at once overflow it (dropped SYNs retried after
+  // 1 s, resets). Remember the listening socket to raise the backlog in start().
+  http_->set_socket_options([this](int sock) {
+    httplib::default_socket_options(sock);
+    listen_fd_ = sock;
+  });
   routes();
 }
 
@@ -74,6 +83,8 @@ Result<int> HttpServer::start(int port) {
   if (port_ < 0) {
     return Status(StatusCode::kIoError, "cannot bind HTTP to " + host + ":" + std::to_string(port));
   }
+  // listen() again on a listening socket only changes its backlog (Linux).
+  if (listen_fd_ >= 0) (void)::listen(listen_fd_, 1024);
   thread_ = std::thread([this] { http_->listen_after_bind(); });
   while (!http_->is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   return port_;

@@ -37,6 +37,7 @@ class HttpServer {
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;
   int port_ = -1;
+  int listen_fd_ = -1;  // the listening socket, seen by the socket-options hook
 };
 
 }  // namespace rtfgo::server

@@ -171,11 +171,12 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
 }
 
 template <class R>
-Outcome<R> Service::runOn(const std::shared_ptr<Slot>& slot, std::function<Outcome<R>(Session&)> fn, bool force) {
+Outcome<R> Service::runOn(const std::shared_ptr<Slot>& slot, std::function<Outcome<R>(Session&)> fn, bool force,
+                          TaskCost cost) {
   auto promise = std::make_shared<std::promise<Outcome<R>>>();
   std::future<Outcome<R>> fut = promise->get_future();
   const bool queued = pool_.submit(
-      slot->shard, [slot, fn, promise] { promise->set_value(fn(*slot->session)); }, force);
+      slot->shard, slot.get(), [slot, fn, promise] { promise->set_value(fn(*slot->session)); }, cost, force);
   if (!queued) return makeError(ErrorKind::kUnavailable, "worker queue full or server stopping");
   return fut.get();
 }
@@ -230,7 +231,7 @@ Outcome<SessionInfo> Service::deleteSession(const std::string& vehicle_id) {
         s.finish(utcNowNs());
         return s.info();
       },
-      /*force=*/true);
+      /*force=*/true, TaskCost::kExpensive);
   pool_.releaseShard(slot->shard);
   metrics_.sessions_deleted.fetch_add(1);
   log(LogLevel::kInfo, "session_deleted", vehicle_id);
@@ -278,7 +279,7 @@ std::optional<ServiceError> Service::validateBatch(const IngestBatch& b) const {
   return std::nullopt;
 }
 
-void Service::ingestAsync(const std::string& vehicle_id, IngestBatch batch, IngestCallback done) {
+void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, IngestCallback done, bool allow_inline) {
   if (batch.receive_mono_ns == 0) batch.receive_mono_ns = monoNowNs();
   if (batch.receive_utc_ns == 0) batch.receive_utc_ns = utcNowNs();
   auto fail = [&](ServiceError e) {
@@ -310,6 +311,7 @@ void Service::ingestAsync(const std::string& vehicle_id, IngestBatch batch, Inge
     }
     std::vector<std::pair<double, double>> updates;
     Outcome<IngestAck> ack = slot->session->ingest(*shared_batch, start, &updates);
+    slot->held_fixes.store(slot->session->heldFixes());
     for (const auto& [solve_s, total_s] : updates) {
       metrics_.solve_time.observe(solve_s);
       metrics_.update_time.observe(total_s);
@@ -335,7 +337,12 @@ void Service::ingestAsync(const std::string& vehicle_id, IngestBatch batch, Inge
     }
     done(ack);
   };
-  if (!pool_.submit(slot->shard, std::move(task))) {
+  // A batch that will run the smoother (it carries a fix, ends the stream, or
+  // the session holds fixes its IMU may release) is expensive; the rest is
+  // answered with the propagated estimate and goes first (worker_pool.h).
+  const bool solves = !shared_batch->gnss.empty() || shared_batch->end_of_stream || slot->held_fixes.load() > 0;
+  if (allow_inline && !solves && pool_.runInline(slot->shard, slot.get(), task)) return;
+  if (!pool_.submit(slot->shard, slot.get(), std::move(task), solves ? TaskCost::kExpensive : TaskCost::kCheap)) {
     slot->queued_samples.fetch_sub(n);
     fail(makeError(ErrorKind::kUnavailable, "worker queue full or server stopping"));
   }
@@ -344,7 +351,8 @@ void Service::ingestAsync(const std::string& vehicle_id, IngestBatch batch, Inge
 Outcome<IngestAck> Service::ingest(const std::string& vehicle_id, IngestBatch batch) {
   auto promise = std::make_shared<std::promise<Outcome<IngestAck>>>();
   std::future<Outcome<IngestAck>> fut = promise->get_future();
-  ingestAsync(vehicle_id, std::move(batch), [promise](const Outcome<IngestAck>& a) { promise->set_value(a); });
+  ingestImpl(vehicle_id, std::move(batch), [promise](const Outcome<IngestAck>& a) { promise->set_value(a); },
+             /*allow_inline=*/true);
   return fut.get();
 }
 
@@ -378,7 +386,8 @@ std::string Service::metricsText() const {
 
 void Service::closeSlot(const std::shared_ptr<Slot>& slot, const char* why) {
   pool_.submit(
-      slot->shard, [slot] { slot->session->finish(utcNowNs()); }, /*force=*/true);
+      slot->shard, slot.get(), [slot] { slot->session->finish(utcNowNs()); }, TaskCost::kExpensive,
+          /*force=*/true);
   pool_.releaseShard(slot->shard);
   log(LogLevel::kInfo, why, slot->session ? slot->session->vehicleId() : std::string());
 }
@@ -394,7 +403,8 @@ void Service::reaperLoop() {
       metrics_.sessions_idle_closed.fetch_add(1);
       log(LogLevel::kInfo, "session_idle_closed", id);
       pool_.submit(
-          slot->shard, [slot] { slot->session->finish(utcNowNs()); }, /*force=*/true);
+          slot->shard, slot.get(), [slot] { slot->session->finish(utcNowNs()); }, TaskCost::kExpensive,
+          /*force=*/true);
       pool_.releaseShard(slot->shard);
     }
   }

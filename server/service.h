@@ -1,7 +1,8 @@
 // rtfgo::server::Service - the transport-independent service API. HTTP and DDS
 // adapters call only this. It owns the SessionManager, the sharded worker pool,
 // the metrics and the idle reaper; every session operation is a task on the
-// session's shard (one worker at a time per session, in submission order).
+// session's shard (one thread at a time per session, in submission order;
+// cheap synchronous ingests may run on the caller's thread, see worker_pool.h).
 //
 // Overload: a session with more than max_queued_samples waiting -> 429; a full
 // worker queue, the session limit or shutting down -> 503.
@@ -43,8 +44,12 @@ class Service {
   using IngestCallback = std::function<void(const Outcome<IngestAck>&)>;
   // Validates, then queues on the session's worker; `done` runs on that worker
   // (or inline for errors found before queueing). Stamps receive times if unset.
-  void ingestAsync(const std::string& vehicle_id, IngestBatch batch, IngestCallback done);
-  Outcome<IngestAck> ingest(const std::string& vehicle_id, IngestBatch batch);  // waits
+  void ingestAsync(const std::string& vehicle_id, IngestBatch batch, IngestCallback done) {
+    ingestImpl(vehicle_id, std::move(batch), std::move(done), /*allow_inline=*/false);
+  }
+  // Waits. A batch that will not run the smoother, for a session with nothing
+  // queued, runs on the calling thread (WorkerPool::runInline).
+  Outcome<IngestAck> ingest(const std::string& vehicle_id, IngestBatch batch);
 
   Outcome<EstimateOut> estimate(const std::string& vehicle_id, std::optional<TimeNs> t_ns);
   Outcome<std::vector<EstimateOut>> trajectory(const std::string& vehicle_id, TrajectoryKind kind,
@@ -64,10 +69,12 @@ class Service {
   void shutdown();
 
  private:
+  void ingestImpl(const std::string& vehicle_id, IngestBatch batch, IngestCallback done, bool allow_inline);
   std::shared_ptr<Slot> lookup(const std::string& vehicle_id, bool create_if_allowed, ServiceError* err);
   // Runs fn(session) on the slot's worker and waits; 503 if the queue is full.
   template <class R>
-  Outcome<R> runOn(const std::shared_ptr<Slot>& slot, std::function<Outcome<R>(Session&)> fn, bool force);
+  Outcome<R> runOn(const std::shared_ptr<Slot>& slot, std::function<Outcome<R>(Session&)> fn, bool force,
+                   TaskCost cost = TaskCost::kCheap);
   void closeSlot(const std::shared_ptr<Slot>& slot, const char* why);
   void reaperLoop();
   void log(LogLevel l, const std::string& event, const std::string& vehicle_id,

@@ -2,8 +2,10 @@
 // late data in time order, the idempotency cache of acknowledged sequence
 // numbers and the stored realtime/smoothed trajectories (bounded).
 //
-// Not thread-safe by design: a Session is only ever touched by the one worker
-// its vehicle is sharded to (worker_pool.h), so the hot path has no locks.
+// Not thread-safe by design: a Session is only ever touched by one thread at a
+// time - the worker its vehicle is sharded to, or a request thread the pool
+// hands it to for a cheap batch (WorkerPool::runInline, under the shard's
+// mutex) - so the hot path has no locks.
 #pragma once
 
 #include <cstdint>
@@ -52,6 +54,8 @@ class Session {
   const SessionSettings& settings() const { return settings_; }
   const EstimatorOptions& options() const { return est_->options(); }
   bool finished() const { return finished_; }
+  // Fixes held in the reorder window (released by later IMU: a smoother update).
+  std::size_t heldFixes() const { return pending_gnss_.size(); }
 
  private:
   struct Pending {

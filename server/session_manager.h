@@ -21,6 +21,7 @@ struct Slot {
   std::atomic<std::size_t> queued_samples{0};   // submitted, not yet processed
   std::atomic<std::int64_t> last_activity_mono_ns{0};
   std::atomic<bool> closed{false};      // removed from the manager; tasks answer 404
+  std::atomic<std::size_t> held_fixes{0};  // fixes in its reorder window after its last batch
   double idle_timeout_s = 300.0;
 };
 

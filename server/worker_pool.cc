@@ -12,15 +12,45 @@ WorkerPool::WorkerPool(int workers, std::size_t max_queued) : max_queued_(max_qu
 
 WorkerPool::~WorkerPool() { stop(); }
 
-bool WorkerPool::submit(int shard, Task task, bool force) {
+bool WorkerPool::submit(int shard, const void* key, Task task, TaskCost cost, bool force) {
   assert(shard >= 0 && shard < size());
   Shard& s = *shards_[static_cast<std::size_t>(shard)];
   {
     std::lock_guard<std::mutex> lock(s.mu);
-    if (s.stopping || (!force && s.tasks.size() >= max_queued_)) return false;
-    s.tasks.push_back(std::move(task));
+    if (s.stopping || (!force && s.queued >= max_queued_)) return false;
+    KeyQueue& q = s.keys[key];
+    q.tasks.push_back({std::move(task), cost});
+    ++s.queued;
+    // A key is in a ready line iff it has tasks and none of them is running.
+    if (q.tasks.size() == 1 && !q.running) s.ready[static_cast<int>(cost)].push_back(key);
   }
   s.cv.notify_one();
+  return true;
+}
+
+bool WorkerPool::runInline(int shard, const void* key, const Task& task) {
+  assert(shard >= 0 && shard < size());
+  Shard& s = *shards_[static_cast<std::size_t>(shard)];
+  {
+    std::lock_guard<std::mutex> lock(s.mu);
+    if (s.stopping || s.keys.count(key) != 0) return false;
+    s.keys[key].running = true;
+    ++s.inline_running;
+  }
+  task();
+  {
+    std::lock_guard<std::mutex> lock(s.mu);
+    auto it = s.keys.find(key);
+    assert(it != s.keys.end() && it->second.running);
+    it->second.running = false;
+    --s.inline_running;
+    if (it->second.tasks.empty()) {
+      s.keys.erase(it);
+    } else {  // submitted meanwhile: now the worker's
+      s.ready[static_cast<int>(it->second.tasks.front().cost)].push_back(key);
+    }
+  }
+  s.cv.notify_all();  // the worker may be waiting for work, or for us before stopping
   return true;
 }
 
@@ -43,7 +73,7 @@ void WorkerPool::releaseShard(int shard) {
 std::size_t WorkerPool::queued(int shard) const {
   const Shard& s = *shards_[static_cast<std::size_t>(shard)];
   std::lock_guard<std::mutex> lock(s.mu);
-  return s.tasks.size();
+  return s.queued;
 }
 
 std::size_t WorkerPool::queuedTotal() const {
@@ -55,14 +85,37 @@ std::size_t WorkerPool::queuedTotal() const {
 void WorkerPool::run(Shard* s) {
   for (;;) {
     Task task;
+    const void* key = nullptr;
     {
       std::unique_lock<std::mutex> lock(s->mu);
-      s->cv.wait(lock, [s] { return s->stopping || !s->tasks.empty(); });
-      if (s->tasks.empty()) return;  // stopping and drained
-      task = std::move(s->tasks.front());
-      s->tasks.pop_front();
+      // Stopping: drain, and wait for inline tasks (their session may queue more).
+      s->cv.wait(lock, [s] {
+        return !s->ready[0].empty() || !s->ready[1].empty() || (s->stopping && s->inline_running == 0);
+      });
+      std::deque<const void*>* line = !s->ready[0].empty() ? &s->ready[0] : !s->ready[1].empty() ? &s->ready[1] : nullptr;
+      if (line == nullptr) return;  // stopping and drained
+      key = line->front();
+      line->pop_front();
+      KeyQueue& q = s->keys[key];
+      assert(!q.tasks.empty() && !q.running);
+      task = std::move(q.tasks.front().task);
+      q.tasks.pop_front();
+      q.running = true;
+      --s->queued;
     }
     task();
+    {
+      std::lock_guard<std::mutex> lock(s->mu);
+      auto it = s->keys.find(key);
+      assert(it != s->keys.end());
+      it->second.running = false;
+      if (it->second.tasks.empty()) {
+        s->keys.erase(it);
+      } else {
+        // Back of its line: sessions take turns.
+        s->ready[static_cast<int>(it->second.tasks.front().cost)].push_back(key);
+      }
+    }
   }
 }
 

@@ -45,3 +45,15 @@ if(TARGET rtfgo_client AND TARGET rtfgo_server_core)
     endif()
   endforeach()
 endif()
+
+# Plot and experiment-runner tests (tests/plot_*_test.cc, tests/experiments_*_test.cc,
+# tests/plot_test.cc, tests/experiments_test.cc) link tools/plot and tools/experiments.
+foreach(src ${RTFGO_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^plot_" AND TARGET rtfgo_plot)
+    target_link_libraries(${name} PRIVATE rtfgo::plot)
+  endif()
+  if(name MATCHES "^experiments_" AND TARGET rtfgo_experiments)
+    target_link_libraries(${name} PRIVATE rtfgo::experiments rtfgo::plot)
+  endif()
+endforeach()

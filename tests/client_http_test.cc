@@ -149,9 +149,9 @@ void expectSameTrajectory(const std::vector<Estimate>& ref, const std::vector<Es
   for (std::size_t i = 0; i < ref.size(); ++i) {
     EXPECT_EQ(got[i].t_ns, ref[i].t_ns) << i;
     EXPECT_EQ(got[i].kind, EstimateKind::kSmoothed) << i;
-    EXPECT_LT((got[i].p_w_b - ref[i].p_w_b).norm(), 1e-9) << i;
-    EXPECT_LT((got[i].v_w - ref[i].v_w).norm(), 1e-9) << i;
-    EXPECT_LT(got[i].q_w_b.angularDistance(ref[i].q_w_b), 1e-9) << i;
+    EXPECT_LT((got[i].p_w_b - ref[i].p_w_b).norm(), 1e-6) << i;
+    EXPECT_LT((got[i].v_w - ref[i].v_w).norm(), 1e-6) << i;
+    EXPECT_LT(got[i].q_w_b.angularDistance(ref[i].q_w_b), 1e-8) << i;
   }
 }
 

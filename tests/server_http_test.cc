@@ -306,7 +306,8 @@ std::vector<json> smoothedOverHttp(httplib::Client& c, const std::string& id) {
 }
 
 // Full simulated streams over HTTP (3 sessions concurrently, /imu + /gnss for one,
-// /measurements for the others) = the in-process estimator, to 1e-9.
+// /measurements for the others) = the in-process estimator, to 1e-6 m (round-off:
+// Eigen's kernels sum in an order that depends on buffer alignment).
 TEST(ServerHttp, StreamsMatchInProcessEstimatorAndStayIndependent) {
   constexpr int kSessions = 3;
   Fixture f;
@@ -367,7 +368,7 @@ TEST(ServerHttp, StreamsMatchInProcessEstimatorAndStayIndependent) {
     for (std::size_t i = 0; i < ref.size(); ++i) {
       EXPECT_EQ(got[i]["t_ns"].get<TimeNs>(), ref[i].t_ns);
       const Eigen::Vector3d p(got[i]["p_w_b_enu_m"][0], got[i]["p_w_b_enu_m"][1], got[i]["p_w_b_enu_m"][2]);
-      EXPECT_LT((p - ref[i].p_w_b).norm(), 1e-9) << "session " << k << " estimate " << i;
+      EXPECT_LT((p - ref[i].p_w_b).norm(), 1e-6) << "session " << k << " estimate " << i;
       EXPECT_TRUE(got[i]["latency"].contains("queue_s"));
       EXPECT_TRUE(got[i]["latency"].contains("refined_epochs"));
     }

@@ -247,8 +247,10 @@ TEST(ServerService, OverloadGives429PerSessionAnd503PerWorker) {
   EXPECT_EQ(httpStatus(r503.error().kind), 503);
   gate.release();
   first_done.get_future().wait();
-  // Everything accepted into a queue is processed.
+  // Everything accepted into a queue is processed. (Each read waits for its
+  // own session's queue only: sessions are not FIFO across each other.)
   EXPECT_EQ(svc.getSession("a")->imu_accepted, 30u);
+  EXPECT_EQ(svc.getSession("b")->imu_accepted, 10u);
   EXPECT_EQ(ok.load(), 3);
 }
 
@@ -283,8 +285,8 @@ void expectSameTrajectory(const std::vector<Estimate>& ref, const std::vector<Es
   ASSERT_GT(ref.size(), 10u);
   for (std::size_t i = 0; i < ref.size(); ++i) {
     EXPECT_EQ(ref[i].t_ns, got[i].estimate.t_ns);
-    EXPECT_LT((ref[i].p_w_b - got[i].estimate.p_w_b).norm(), 1e-9) << i;
-    EXPECT_LT(ref[i].q_w_b.angularDistance(got[i].estimate.q_w_b), 1e-9) << i;
+    EXPECT_LT((ref[i].p_w_b - got[i].estimate.p_w_b).norm(), 1e-6) << i;  // round-off level
+    EXPECT_LT(ref[i].q_w_b.angularDistance(got[i].estimate.q_w_b), 1e-8) << i;
   }
 }
 

@@ -6,3 +6,9 @@ target_link_libraries(rtfgo_replay PUBLIC rtfgo::estimator rtfgo::io rtfgo::eval
 
 add_executable(rtfgo-replay replay/main.cc)
 target_link_libraries(rtfgo-replay PRIVATE rtfgo::replay nlohmann_json::nlohmann_json rtfgo_warnings)
+
+# Plotting (gnuplot PNG) and the experiment runner (rtfgo-experiments).
+add_subdirectory(plot)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/experiments/CMakeLists.txt)
+  add_subdirectory(experiments)
+endif()

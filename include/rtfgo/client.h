@@ -1,19 +1,32 @@
-// rtfgo::Client: the C++ client of rtfgo-server over HTTP (proto/openapi.json).
+// rtfgo::Client: the C++ client of rtfgo-server, one interface over two
+// transports chosen at construction by the URL:
+//  * "http://HOST:PORT" - the HTTP JSON API (proto/openapi.json);
+//  * "dds://DOMAIN"     - Cyclone DDS (proto/rtfgo.idl), loopback only unless
+//    ClientOptions names another interface. Everything is native over DDS
+//    (sessions and queries through the rtfgo_session_request/reply topics)
+//    except trajectoryText(), which needs ClientOptions::http_url. Estimates
+//    over DDS carry standard deviations (diagonal covariances) and no biases.
 //
-// One Client talks to one server (URL "http://HOST:PORT"). Sessions are named
-// by vehicle id. Every ingest call (sendImu / sendGnss / sendMeasurements /
+// Sessions are named by vehicle id. Every ingest call (sendImu / sendGnss / sendMeasurements /
 // finish) carries a per-session sequence number assigned here (1, 2, ...);
 // transient failures (no connection, connection dropped, HTTP 429 or 503) are
 // retried with exponential backoff re-sending the SAME sequence number, and
 // the server acknowledges a repeated number as a duplicate instead of applying
-// it twice. Errors come back as rtfgo::Status carrying the server's message;
-// nothing throws. Thread-safe: calls may come from several threads (their
-// HTTP requests are serialized over one keep-alive connection).
+// it twice (over DDS: the batch is re-published with the same seq when its ack
+// does not arrive in time). Errors come back as rtfgo::Status carrying the
+// server's message; nothing throws. Thread-safe: calls may come from several
+// threads (HTTP requests are serialized over one keep-alive connection).
+//
+// subscribe(): a callback per estimate - natively over DDS (estimate topics,
+// delivered on a dispatcher thread of the client), by polling over HTTP
+// (ClientOptions::poll_rate_hz).
+// Batching and pacing: rtfgo/buffered_sender.h.
 //
 // This header pulls in no HTTP, JSON, Ceres or DDS headers (pimpl).
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -32,6 +45,18 @@ struct ClientOptions {
   double backoff_initial_s = 0.05;  // wait before the 2nd attempt; doubles after each
   double backoff_max_s = 2.0;       // cap of one wait
   std::string bearer_token;         // sent as "Authorization: Bearer ..." if not empty
+
+  // HTTP subscriptions: polls per second of each subscription (> 0).
+  double poll_rate_hz = 10.0;
+
+  // DDS ("dds://DOMAIN") only.
+  double dds_reply_timeout_s = 1.0;  // first wait for an ack/reply before re-sending; doubles per attempt
+                                     // (capped at read_timeout_s), max_attempts in all
+  double dds_match_timeout_s = 5.0;  // wait for the server's readers/writers to be discovered
+  std::string dds_interface = "lo";  // the only network interface used (loopback by default)
+  std::string dds_peer = "127.0.0.1";// unicast peer (multicast is off)
+  std::string dds_config_file;       // a whole Cyclone XML instead of the embedded loopback config
+  std::string http_url;              // optional "http://HOST:PORT" for trajectoryText() over DDS
 };
 
 // The server's acknowledgement of one ingest batch.
@@ -47,11 +72,20 @@ struct IngestReply {
 
 enum class TrajectoryKind { kRealtime, kSmoothed };
 enum class TrajectoryFormat { kJson, kCsv, kPos, kGeoJson };
+enum class TransportKind { kHttp, kDds };
+
+// Called once per new estimate of a subscribed vehicle, on a thread of the
+// client (never concurrently for one subscription). It may call any Client
+// method, unsubscribe() included.
+using EstimateCallback = std::function<void(const std::string& vehicle_id, const Estimate& estimate)>;
+using SubscriptionId = std::uint64_t;
 
 class Client {
  public:
-  // url: "http://HOST:PORT" (a trailing '/' is allowed). A malformed URL makes
-  // every call return kInvalidArgument.
+  // url: "http://HOST:PORT" (a trailing '/' is allowed) or "dds://DOMAIN"
+  // (0..232). A malformed URL makes every call return kInvalidArgument; a DDS
+  // domain that cannot be joined (no such interface) makes every call return
+  // that error (see initStatus()).
   explicit Client(const std::string& url, ClientOptions options = {});
   ~Client();
   Client(const Client&) = delete;
@@ -82,7 +116,24 @@ class Client {
                                      std::optional<TimeNs> from_ns = std::nullopt,
                                      std::optional<TimeNs> to_ns = std::nullopt);
 
-  // Total HTTP retries made so far (attempts beyond the first), all calls.
+  // Subscribes to the estimates of one vehicle: kind kCurrent (real time) or
+  // kSmoothed. DDS: every estimate the server publishes (the current topic
+  // keeps only the newest, so a slow callback may skip some). HTTP: polls
+  // .../estimate (current; delivered when its time advances) or
+  // .../trajectory?kind=smoothed&from=<last> (each smoothed state once);
+  // polling errors (session not created yet, ...) are retried silently.
+  Result<SubscriptionId> subscribe(const std::string& vehicle_id, EstimateKind kind, EstimateCallback callback);
+  // After it returns the callback is not called again (unless called from
+  // inside that callback: then after the callback returns). kNotFound if unknown.
+  Status unsubscribe(SubscriptionId id);
+  // Ends every subscription and stops the client's threads; later calls return
+  // kFailedPrecondition. Idempotent; the destructor calls it.
+  void shutdown();
+
+  TransportKind transport() const;
+  // Ok, or why the client cannot work (malformed URL, DDS domain not joined).
+  Status initStatus() const;
+  // Total retries made so far (attempts beyond the first), all calls.
   std::uint64_t retries() const;
 
  private:

@@ -1,10 +1,12 @@
 # rtfgo-stream: streams a dataset folder to rtfgo-server through rtfgo::client.
-# Included from client/CMakeLists.txt. The engine is a library so the tests run
-# it in-process.
-add_library(rtfgo_stream stream.cc)
+# Included from client/CMakeLists.txt (after tools/, so rtfgo::plot exists).
+# The engine is a library so the tests run it in-process.
+add_library(rtfgo_stream stream.cc truth_track.cc outputs.cc progress.cc plots.cc args.cc)
 add_library(rtfgo::stream ALIAS rtfgo_stream)
 target_include_directories(rtfgo_stream PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rtfgo_stream PUBLIC rtfgo::client rtfgo::io rtfgo::eval PRIVATE rtfgo_warnings)
+target_link_libraries(rtfgo_stream
+  PUBLIC rtfgo::client rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::plot
+  PRIVATE nlohmann_json::nlohmann_json rtfgo_warnings)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
   add_executable(rtfgo-stream main.cc)

@@ -2,25 +2,24 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <fstream>
-#include <iomanip>
-#include <ostream>
 #include <thread>
+#include <tuple>
 
 #include "io/config_json.h"
 #include "io/dataset.h"
 #include "io/gnss_file.h"
 #include "io/imu_csv.h"
 #include "io/truth_csv.h"
+#include "tools/stream/outputs.h"
 
 namespace rtfgo::stream {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Session options: config file (or defaults) + the dataset's lever arms and
-// IMU frame, output at the truth point (rtfgo-replay's defaults).
+// Session options as rtfgo-replay builds them (tools/replay/replay.cc): config
+// file (or defaults) + the dataset's lever arms and IMU frame, output at the
+// truth point, then the command-line overrides.
 Result<EstimatorOptions> sessionOptions(const StreamConfig& c, const io::DatasetInfo& info) {
   EstimatorOptions o;
   if (!c.config_path.empty()) {
@@ -32,46 +31,39 @@ Result<EstimatorOptions> sessionOptions(const StreamConfig& c, const io::Dataset
   o.R_v_b = info.R_v_b;
   o.l_b_out_m = info.l_b_truth_m;
   if (c.tau) o.smoothing_latency = *c.tau;
+  if (c.lag_s) o.lag_s = *c.lag_s;
+  if (c.max_propagation_s) o.max_propagation_s = *c.max_propagation_s;
   const Status s = o.validate();
   if (!s.ok()) return s;
   return o;
 }
 
-bool isValid(const Estimate& e) {
+bool isSolution(const Estimate& e) {
   return e.status == EstimateStatus::kFused || e.status == EstimateStatus::kPropagating;
 }
 
-std::vector<eval::SegmentMetrics> score(const std::vector<eval::TruthPoint>& truth,
-                                        const std::vector<eval::SegmentSpec>& segs, const std::vector<Estimate>& es) {
-  std::vector<eval::EstimatePoint> ep;
-  for (const Estimate& e : es) {
-    if (isValid(e)) ep.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m});
-  }
+std::vector<eval::SegmentMetrics> scorePoints(const TruthTrack& truth, const std::vector<eval::SegmentSpec>& segs,
+                                              std::vector<eval::EstimatePoint> ep) {
+  if (truth.empty()) return {};
   std::sort(ep.begin(), ep.end(), [](const auto& a, const auto& b) { return a.t_ns < b.t_ns; });
   eval::MetricsOptions mo;
   mo.truth_1hz = true;
-  return eval::evaluate(truth, ep, segs, mo);
+  return eval::evaluate(truth.points(), ep, segs, mo);
 }
 
-Status writeText(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) return Status(StatusCode::kIoError, "cannot write '" + path + "'");
-  out << text;
-  return out ? Status::Ok() : Status(StatusCode::kIoError, "write failed: '" + path + "'");
-}
-
-// Runs after the session exists; the caller deletes it.
-Status streamAndFetch(const StreamConfig& c, Client& client, const std::vector<ImuSample>& imu,
-                      const std::vector<GnssFix>& gnss, std::ostream* progress, StreamResult* res) {
+// Streams in batches of one period of IMU data, each with the fixes up to its
+// newest sample; the last batch carries the remaining fixes and end_of_stream.
+Status streamAll(const StreamConfig& c, Client& client, const std::vector<ImuSample>& imu,
+                 const std::vector<GnssFix>& gnss, const ProgressFn& progress, StreamResult* res) {
   const TimeNs period_ns = secondsToNs(1.0 / std::max(1e-3, c.batch_rate_hz));
   const TimeNs t_first = imu.front().t_ns;
+  StreamProgress p;
+  p.total_s = nsToSeconds(imu.back().t_ns - t_first);
   const auto wall0 = Clock::now();
-  auto last_print = wall0;
   std::size_t g = 0;
   std::vector<ImuSample> batch_imu;
   std::vector<GnssFix> batch_gnss;
   for (std::size_t i = 0; i < imu.size();) {
-    // One batch: the IMU samples of one period, and the fixes up to its last sample.
     batch_imu.clear();
     batch_gnss.clear();
     const TimeNs start = imu[i].t_ns;
@@ -88,7 +80,8 @@ Status streamAndFetch(const StreamConfig& c, Client& client, const std::vector<I
     const auto sent = Clock::now();
     Result<IngestReply> ack = client.sendMeasurements(c.vehicle_id, batch_imu, batch_gnss, last);
     if (!ack.ok()) return ack.status();
-    res->ingest_latency_s.push_back(std::chrono::duration<double>(Clock::now() - sent).count());
+    const auto acked = Clock::now();
+    res->ingest_latency_s.push_back(std::chrono::duration<double>(acked - sent).count());
     ++res->batches;
     res->imu_sent += batch_imu.size();
     res->gnss_sent += batch_gnss.size();
@@ -96,43 +89,71 @@ Status streamAndFetch(const StreamConfig& c, Client& client, const std::vector<I
     res->gnss_accepted += static_cast<std::size_t>(ack->gnss_accepted);
     res->rejected += static_cast<std::size_t>(ack->rejected);
     res->duplicates += ack->duplicate ? 1 : 0;
-    const auto now = Clock::now();
-    if (progress != nullptr && (now - last_print > std::chrono::milliseconds(500) || last)) {
-      last_print = now;
-      const double data_s = nsToSeconds(batch_imu.back().t_ns - t_first);
-      const double total_s = nsToSeconds(imu.back().t_ns - t_first);
-      *progress << "\r[" << std::fixed << std::setprecision(1) << std::setw(5)
-                << (total_s > 0 ? 100.0 * data_s / total_s : 100.0) << "%] t=" << data_s << " s  imu " << res->imu_sent
-                << "  gnss " << res->gnss_sent << "  ingest " << std::setprecision(2)
-                << 1e3 * res->ingest_latency_s.back() << " ms";
-      if (ack->current) *progress << "  status " << toString(ack->current->status);
-      *progress << "   " << std::flush;
-      if (last) *progress << "\n";
+    if (progress) {
+      p.data_s = nsToSeconds(batch_imu.back().t_ns - t_first);
+      p.wall_s = std::chrono::duration<double>(acked - wall0).count();
+      p.batches = res->batches;
+      p.imu_sent = res->imu_sent;
+      p.gnss_sent = res->gnss_sent;
+      p.ingest_ms = 1e3 * res->ingest_latency_s.back();
+      p.done = last;
+      if (ack->current) {
+        const Estimate& e = *ack->current;
+        p.status = e.status;
+        p.behind_s = nsToSeconds(batch_imu.back().t_ns - e.t_ns);
+        p.error_m = isSolution(e) ? res->truth.error3dM(e.t_ns, e.lat_deg, e.lon_deg, e.h_m) : NAN;
+      }
+      progress(p);
     }
   }
   res->wall_time_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+  return Status::Ok();
+}
+
+Status fetchAndWrite(const StreamConfig& c, Client& client, StreamResult* res) {
   Result<std::vector<Estimate>> rt = client.trajectory(c.vehicle_id, TrajectoryKind::kRealtime);
   if (!rt.ok()) return rt.status();
   res->realtime = std::move(rt.value());
   Result<std::vector<Estimate>> sm = client.trajectory(c.vehicle_id, TrajectoryKind::kSmoothed);
   if (!sm.ok()) return sm.status();
   res->smoothed = std::move(sm.value());
-  // The .pos files as the server renders them.
-  const std::pair<const std::string*, TrajectoryKind> outs[] = {{&c.out_pos, TrajectoryKind::kRealtime},
-                                                                {&c.smoothed_out_pos, TrajectoryKind::kSmoothed}};
-  for (const auto& [path, kind] : outs) {
-    if (path->empty()) continue;
-    Result<std::string> text = client.trajectoryText(c.vehicle_id, kind, TrajectoryFormat::kPos);
-    if (!text.ok()) return text.status();
-    const Status w = writeText(*path, text.value());
-    if (!w.ok()) return w;
+  for (const auto& [paths, es, kind] : {std::tuple{&c.realtime_outputs, &res->realtime, "realtime"},
+                                        std::tuple{&c.smoothed_outputs, &res->smoothed, "smoothed"}}) {
+    for (const std::string& path : *paths) {
+      const Status w = writeTrajectory(path, *es, c.vehicle_id, kind);
+      if (!w.ok()) return w;
+      res->files_written.push_back(path);
+    }
   }
   return Status::Ok();
 }
 
 }  // namespace
 
-Result<StreamResult> runStream(const StreamConfig& c, std::ostream* progress) {
+std::vector<eval::SegmentMetrics> scoreEstimates(const TruthTrack& truth, const std::vector<eval::SegmentSpec>& segs,
+                                                 const std::vector<Estimate>& es) {
+  std::vector<eval::EstimatePoint> ep;
+  for (const Estimate& e : es) {
+    if (isSolution(e)) ep.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m});
+  }
+  return scorePoints(truth, segs, std::move(ep));
+}
+
+std::vector<eval::SegmentMetrics> scoreGnss(const TruthTrack& truth, const std::vector<eval::SegmentSpec>& segs,
+                                            const std::vector<GnssFix>& fixes) {
+  std::vector<eval::EstimatePoint> ep;
+  for (const GnssFix& f : fixes) ep.push_back({f.t_ns, f.lat_deg, f.lon_deg, f.h_m});
+  return scorePoints(truth, segs, std::move(ep));
+}
+
+Result<StreamResult> runStream(const StreamConfig& c, const ProgressFn& progress) {
+  // Everything that can be checked before streaming is checked first.
+  for (const auto* paths : {&c.realtime_outputs, &c.smoothed_outputs}) {
+    for (const std::string& path : *paths) {
+      Result<OutputFormat> f = outputFormatFor(path);
+      if (!f.ok()) return f.status();
+    }
+  }
   Result<io::DatasetInfo> info = io::readDatasetJson(c.dataset_dir);
   if (!info.ok()) return info.status();
   Result<std::vector<ImuSample>> imu = io::readImuCsv(c.dataset_dir + "/imu.csv");
@@ -143,11 +164,28 @@ Result<StreamResult> runStream(const StreamConfig& c, std::ostream* progress) {
   Result<EstimatorOptions> options = sessionOptions(c, info.value());
   if (!options.ok()) return options.status();
 
-  Client client(c.url, c.client);
-  const Status created = client.createSession(c.vehicle_id, io::estimatorOptionsToJson(options.value()));
-  if (!created.ok()) return created;
   StreamResult res;
-  const Status s = streamAndFetch(c, client, imu.value(), gnss.value(), progress, &res);
+  res.options = options.value();
+  res.gnss = std::move(gnss.value());
+  // Truth (optional): rtfgo-replay scores against it; here also the live error.
+  Result<std::vector<io::TruthSample>> truth = io::readTruthCsv(c.dataset_dir + "/truth.csv");
+  if (truth.ok() && !truth->empty()) {
+    std::vector<eval::TruthPoint> tp;
+    for (const io::TruthSample& t : truth.value()) tp.push_back({t.t_ns, t.lat_deg, t.lon_deg, t.h_m});
+    res.truth = TruthTrack(std::move(tp));
+  }
+  for (const io::Segment& seg : info->segments) {
+    eval::SegmentSpec spec;
+    spec.name = seg.name;
+    for (const auto& w : seg.windows) spec.windows.push_back({w.first, w.second});
+    res.segments.push_back(spec);
+  }
+
+  Client client(c.url, c.client);
+  const Status created = client.createSession(c.vehicle_id, io::estimatorOptionsToJson(res.options));
+  if (!created.ok()) return created;
+  Status s = streamAll(c, client, imu.value(), res.gnss, progress, &res);
+  if (s.ok()) s = fetchAndWrite(c, client, &res);
   res.retries = client.retries();
   if (c.delete_session) {
     const Status d = client.deleteSession(c.vehicle_id);
@@ -155,21 +193,9 @@ Result<StreamResult> runStream(const StreamConfig& c, std::ostream* progress) {
   }
   if (!s.ok()) return s;
 
-  // Score against the truth when the dataset has it (rtfgo-replay's method).
-  Result<std::vector<io::TruthSample>> truth = io::readTruthCsv(c.dataset_dir + "/truth.csv");
-  if (truth.ok() && !truth->empty()) {
-    std::vector<eval::TruthPoint> tp;
-    for (const io::TruthSample& t : truth.value()) tp.push_back({t.t_ns, t.lat_deg, t.lon_deg, t.h_m});
-    std::vector<eval::SegmentSpec> segs;
-    for (const io::Segment& seg : info->segments) {
-      eval::SegmentSpec spec;
-      spec.name = seg.name;
-      for (const auto& w : seg.windows) spec.windows.push_back({w.first, w.second});
-      segs.push_back(spec);
-    }
-    res.realtime_metrics = score(tp, segs, res.realtime);
-    res.smoothed_metrics = score(tp, segs, res.smoothed);
-  }
+  res.realtime_metrics = scoreEstimates(res.truth, res.segments, res.realtime);
+  res.smoothed_metrics = scoreEstimates(res.truth, res.segments, res.smoothed);
+  res.gnss_metrics = scoreGnss(res.truth, res.segments, res.gnss);
   return res;
 }
 

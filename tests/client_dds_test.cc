@@ -1,0 +1,300 @@
+// rtfgo::Client over DDS ("dds://DOMAIN") against an in-process server with
+// its DDS and HTTP adapters, inside a private network namespace (skipped when
+// unshare(CLONE_NEWNET) is not permitted): sessions created and deleted over
+// DDS, a simulated stream sent over DDS and over HTTP giving the same smoothed
+// trajectory (and the in-process estimator's), estimates subscribed natively,
+// errors with the server's message, and acks that come "too late" re-sent with
+// the same sequence number and not applied twice.
+#include <gtest/gtest.h>
+#include <net/if.h>
+#include <sched.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include "io/config_json.h"
+#include "rtfgo/client.h"
+#include "server/dds_adapter.h"
+#include "server/test_http_server.h"
+#include "server/test_support.h"
+
+namespace rtfgo {
+namespace {
+
+namespace st = server::testing;
+
+bool enterPrivateNetns() {
+  if (unshare(CLONE_NEWNET) != 0) return false;
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return false;
+  ifreq ifr;
+  std::memset(&ifr, 0, sizeof ifr);
+  std::strncpy(ifr.ifr_name, "lo", IFNAMSIZ - 1);
+  bool ok = ioctl(fd, SIOCGIFFLAGS, &ifr) == 0;
+  ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP | IFF_RUNNING);
+  ok = ok && ioctl(fd, SIOCSIFFLAGS, &ifr) == 0;
+  close(fd);
+  return ok;
+}
+
+class Netns : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    isolated = enterPrivateNetns();
+    std::printf("[ netns    ] %s\n", isolated ? "private network namespace (lo only)"
+                                              : "unshare(CLONE_NEWNET) not permitted: DDS tests skipped");
+  }
+  static inline bool isolated = false;
+};
+const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new Netns);
+
+#define REQUIRE_NETNS() \
+  if (!Netns::isolated) GTEST_SKIP() << "no private network namespace (unshare(CLONE_NEWNET) not permitted)"
+
+int testDomain() { return 10 + static_cast<int>(getpid() % 100); }
+
+// A Service with HTTP (port 0) and DDS adapters.
+struct DdsServer {
+  explicit DdsServer(int domain) : http(config(domain)) {
+    Result<std::unique_ptr<server::DdsAdapter>> d = server::DdsAdapter::create(&http.svc);
+    EXPECT_TRUE(d.ok()) << d.status().toString();
+    if (d.ok()) dds = std::move(d.value());
+  }
+  static server::ServerConfig config(int domain) {
+    server::ServerConfig c;
+    c.workers = 2;
+    c.http_threads = 4;
+    c.dds = true;
+    c.dds_domain = domain;
+    c.late_tolerance_s = 0.2;  // IMU and GNSS topics are read in any order
+    c.create_on_first_data = false;
+    return c;
+  }
+  st::LoopbackHttpServer http;
+  std::unique_ptr<server::DdsAdapter> dds;
+};
+
+ClientOptions ddsOptions() {
+  ClientOptions o;
+  o.max_attempts = 6;
+  o.backoff_initial_s = 0.01;
+  o.dds_reply_timeout_s = 2.0;
+  return o;
+}
+
+// d in 10-sample mixed batches, then finish; counts failures.
+int streamThrough(Client& c, const std::string& id, const sim::SimData& d) {
+  int errors = 0;
+  for (const server::IngestBatch& b : st::makeBatches(d, 10)) {
+    Result<IngestReply> a = c.sendMeasurements(id, b.imu, b.gnss);
+    if (!a.ok() || a->rejected != 0) ++errors;
+  }
+  Result<IngestReply> end = c.finish(id);
+  if (!end.ok() || !end->finished) ++errors;
+  return errors;
+}
+
+// tol: 1e-9 for one session read two ways; looser (1e-6 m) between runs, whose
+// IMU/GNSS topics may be grouped differently by the server's reorder window.
+void expectSame(const std::vector<Estimate>& ref, const std::vector<Estimate>& got, const char* what,
+                double tol = 1e-9) {
+  ASSERT_EQ(ref.size(), got.size()) << what;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    EXPECT_EQ(got[i].t_ns, ref[i].t_ns) << what << " " << i;
+    EXPECT_EQ(got[i].status, ref[i].status) << what << " " << i;
+    EXPECT_LT((got[i].p_w_b - ref[i].p_w_b).norm(), tol) << what << " " << i;
+    EXPECT_LT((got[i].v_w - ref[i].v_w).norm(), tol) << what << " " << i;
+    EXPECT_LT(got[i].q_w_b.angularDistance(ref[i].q_w_b), tol) << what << " " << i;
+    EXPECT_NEAR(std::sqrt(got[i].cov_p_m2(0, 0)), std::sqrt(ref[i].cov_p_m2(0, 0)), tol) << what << " " << i;
+  }
+}
+
+template <class F>
+bool waitFor(F done, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+TEST(ClientDds, BadUrlOrMissingInterfaceIsAnErrorOfEveryCall) {
+  Client bad("dds://999");
+  EXPECT_EQ(bad.transport(), TransportKind::kDds);
+  EXPECT_EQ(bad.initStatus().code(), StatusCode::kInvalidArgument) << bad.initStatus().toString();
+  EXPECT_EQ(bad.createSession("a").code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(Client("dds://x").initStatus().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(Client("http://127.0.0.1:1").transport(), TransportKind::kHttp);
+  EXPECT_EQ(Client("ftp://h:1").initStatus().code(), StatusCode::kInvalidArgument);
+  REQUIRE_NETNS();
+  ClientOptions o = ddsOptions();
+  o.dds_interface = "rtfgo-none0";  // never falls back to another interface
+  Client none("dds://" + std::to_string(testDomain() + 1), o);
+  EXPECT_EQ(none.initStatus().code(), StatusCode::kIoError) << none.initStatus().toString();
+  EXPECT_EQ(none.sendImu("a", {}).status().code(), StatusCode::kIoError);
+}
+
+TEST(ClientDds, NoServerOnTheDomainGivesUpWithAnIoError) {
+  REQUIRE_NETNS();
+  ClientOptions o = ddsOptions();
+  o.dds_match_timeout_s = 0.3;
+  Client c("dds://" + std::to_string(testDomain() + 2), o);
+  ASSERT_TRUE(c.initStatus().ok()) << c.initStatus().toString();
+  const Status s = c.createSession("a");
+  EXPECT_EQ(s.code(), StatusCode::kIoError) << s.toString();
+  EXPECT_NE(s.message().find("no rtfgo-server"), std::string::npos) << s.message();
+}
+
+TEST(ClientDds, StreamOverDdsEqualsHttpAndTheInProcessEstimator) {
+  REQUIRE_NETNS();
+  const int domain = testDomain();
+  DdsServer srv(domain);
+  ASSERT_NE(srv.dds, nullptr);
+  const sim::SimData d = sim::simulate(st::urbanSim(41, 30.0));
+  const EstimatorOptions o = st::matchedOptions(d);
+  const std::string opts = io::estimatorOptionsToJson(o);
+
+  ClientOptions co = ddsOptions();
+  co.http_url = srv.http.url();
+  Client dds("dds://" + std::to_string(domain), co);
+  ASSERT_TRUE(dds.initStatus().ok()) << dds.initStatus().toString();
+  Client http(srv.http.url());
+  ASSERT_TRUE(dds.createSession("d", opts).ok());
+  const Status again = dds.createSession("d", opts);
+  EXPECT_EQ(again.code(), StatusCode::kFailedPrecondition) << again.toString();
+  EXPECT_NE(again.message().find("409"), std::string::npos) << again.message();
+  ASSERT_TRUE(http.createSession("h", opts).ok());
+
+  std::mutex mu;
+  std::vector<Estimate> live_smoothed;
+  std::atomic<int> live_current{0}, other_vehicle{0};
+  Result<SubscriptionId> sub_s = dds.subscribe("d", EstimateKind::kSmoothed, [&](const std::string& vid, const Estimate& e) {
+    if (vid != "d") ++other_vehicle;
+    std::lock_guard<std::mutex> l(mu);
+    live_smoothed.push_back(e);
+  });
+  Result<SubscriptionId> sub_c = dds.subscribe("d", EstimateKind::kCurrent, [&](const std::string& vid, const Estimate& e) {
+    if (vid != "d" || e.kind != EstimateKind::kCurrent) ++other_vehicle;
+    ++live_current;
+  });
+  ASSERT_TRUE(sub_s.ok() && sub_c.ok());
+
+  EXPECT_EQ(streamThrough(dds, "d", d), 0);
+  EXPECT_EQ(streamThrough(http, "h", d), 0);
+  const server::SessionInfo info = srv.http.svc.getSession("d").value();
+  EXPECT_EQ(info.imu_accepted, d.imu.size());
+  EXPECT_EQ(info.gnss_accepted, d.gnss.size());
+
+  const std::vector<Estimate> ref = st::referenceSmoothed(d, o);
+  ASSERT_GT(ref.size(), 10u);
+  Result<std::vector<Estimate>> over_dds = dds.trajectory("d", TrajectoryKind::kSmoothed);
+  Result<std::vector<Estimate>> over_http = http.trajectory("h", TrajectoryKind::kSmoothed);
+  Result<std::vector<Estimate>> d_over_http = http.trajectory("d", TrajectoryKind::kSmoothed);
+  ASSERT_TRUE(over_dds.ok()) << over_dds.status().toString();
+  ASSERT_TRUE(over_http.ok() && d_over_http.ok());
+  expectSame(ref, over_dds.value(), "dds vs reference", 1e-6);
+  expectSame(over_http.value(), over_dds.value(), "dds vs http", 1e-6);
+  expectSame(d_over_http.value(), over_dds.value(), "same session read over dds and http");
+  // A time range, and the realtime trajectory, natively.
+  const TimeNs mid = ref[ref.size() / 2].t_ns;
+  Result<std::vector<Estimate>> tail = dds.trajectory("d", TrajectoryKind::kSmoothed, mid, std::nullopt);
+  ASSERT_TRUE(tail.ok());
+  EXPECT_EQ(tail->size(), ref.size() - ref.size() / 2);
+  Result<std::vector<Estimate>> rt_dds = dds.trajectory("d", TrajectoryKind::kRealtime);
+  Result<std::vector<Estimate>> rt_http = http.trajectory("d", TrajectoryKind::kRealtime);
+  ASSERT_TRUE(rt_dds.ok() && rt_http.ok());
+  EXPECT_GT(rt_dds->size(), 10u);
+  expectSame(rt_http.value(), rt_dds.value(), "realtime dds vs http");
+  Result<Estimate> e_dds = dds.estimate("d", mid);
+  Result<Estimate> e_http = http.estimate("d", mid);
+  ASSERT_TRUE(e_dds.ok() && e_http.ok()) << e_dds.status().toString();
+  expectSame({e_http.value()}, {e_dds.value()}, "estimate at t");
+  // trajectoryText goes to the optional HTTP URL.
+  Result<std::string> pos = dds.trajectoryText("d", TrajectoryKind::kSmoothed, TrajectoryFormat::kPos);
+  ASSERT_TRUE(pos.ok()) << pos.status().toString();
+  EXPECT_GT(pos->size(), 100u);
+
+  // Every smoothed state came through the subscription, once, in order.
+  EXPECT_TRUE(waitFor([&] { std::lock_guard<std::mutex> l(mu); return live_smoothed.size() >= ref.size(); }, 5.0));
+  {
+    std::lock_guard<std::mutex> l(mu);
+    ASSERT_EQ(live_smoothed.size(), ref.size());
+    for (std::size_t i = 0; i < ref.size(); ++i) {
+      EXPECT_EQ(live_smoothed[i].t_ns, ref[i].t_ns) << i;
+      EXPECT_LT((live_smoothed[i].p_w_b - over_dds.value()[i].p_w_b).norm(), 1e-9) << i;
+    }
+  }
+  EXPECT_GT(live_current.load(), 0);
+  EXPECT_EQ(other_vehicle.load(), 0);  // "h" went over HTTP; nothing else matched
+  ASSERT_TRUE(dds.unsubscribe(sub_s.value()).ok());
+  EXPECT_EQ(dds.unsubscribe(sub_s.value()).code(), StatusCode::kNotFound);
+
+  ASSERT_TRUE(dds.deleteSession("d").ok());
+  EXPECT_EQ(http.estimate("d").status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(dds.deleteSession("d").code(), StatusCode::kNotFound);
+  EXPECT_EQ(dds.retries(), 0u);
+  dds.shutdown();
+  EXPECT_EQ(dds.createSession("x").code(), StatusCode::kFailedPrecondition);
+}
+
+TEST(ClientDds, ServerErrorsComeBackWithTheServersMessage) {
+  REQUIRE_NETNS();
+  const int domain = testDomain() + 3;
+  DdsServer srv(domain);
+  ASSERT_NE(srv.dds, nullptr);
+  Client c("dds://" + std::to_string(domain), ddsOptions());
+  const Status bad_opts = c.createSession("x", R"({"lag_s": -1})");
+  EXPECT_EQ(bad_opts.code(), StatusCode::kInvalidArgument) << bad_opts.toString();
+  EXPECT_NE(bad_opts.message().find("422"), std::string::npos) << bad_opts.message();
+  EXPECT_NE(bad_opts.message().find("lag_s"), std::string::npos) << bad_opts.message();
+  ASSERT_TRUE(c.createSession("v").ok());
+  ImuSample nan;
+  nan.t_ns = 1;
+  nan.f_b = Eigen::Vector3d(std::nan(""), 0, 9.8);
+  Result<IngestReply> n = c.sendImu("v", {nan});
+  EXPECT_EQ(n.status().code(), StatusCode::kInvalidArgument) << n.status().toString();
+  EXPECT_NE(n.status().message().find("imu[0].f_b"), std::string::npos) << n.status().message();
+  EXPECT_EQ(c.sendImu("nope", {}).status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(c.estimate("nope").status().code(), StatusCode::kNotFound);
+  EXPECT_EQ(c.trajectoryText("v", TrajectoryKind::kSmoothed, TrajectoryFormat::kCsv).status().code(),
+            StatusCode::kFailedPrecondition);  // no http_url
+  EXPECT_EQ(c.subscribe("v", EstimateKind::kFinal, [](const std::string&, const Estimate&) {}).status().code(),
+            StatusCode::kInvalidArgument);
+  EXPECT_EQ(c.retries(), 0u);  // none of these is transient
+}
+
+TEST(ClientDds, LateAcksAreResentWithTheSameSeqAndNotAppliedTwice) {
+  REQUIRE_NETNS();
+  const int domain = testDomain() + 4;
+  DdsServer srv(domain);
+  ASSERT_NE(srv.dds, nullptr);
+  const sim::SimData d = sim::simulate(st::urbanSim(43, 20.0));
+  const EstimatorOptions o = st::matchedOptions(d);
+  ClientOptions co = ddsOptions();
+  // Waits far shorter than a round trip: most first answers come "too late",
+  // so batches and requests are re-published with the same seq / request id.
+  co.dds_reply_timeout_s = 1e-4;
+  co.max_attempts = 17;  // the wait doubles: the last ones are seconds long
+  Client c("dds://" + std::to_string(domain), co);
+  ASSERT_TRUE(c.createSession("r", io::estimatorOptionsToJson(o)).ok());
+  EXPECT_EQ(streamThrough(c, "r", d), 0);
+  EXPECT_GT(c.retries(), 0u);
+  const server::SessionInfo info = srv.http.svc.getSession("r").value();
+  EXPECT_EQ(info.imu_accepted, d.imu.size());
+  EXPECT_EQ(info.gnss_accepted, d.gnss.size());
+  Result<std::vector<Estimate>> got = c.trajectory("r", TrajectoryKind::kSmoothed);
+  ASSERT_TRUE(got.ok()) << got.status().toString();
+  expectSame(st::referenceSmoothed(d, o), got.value(), "with retries", 1e-6);
+  ASSERT_TRUE(c.deleteSession("r").ok());  // a re-sent delete is answered from the server's cache
+}
+
+}  // namespace
+}  // namespace rtfgo

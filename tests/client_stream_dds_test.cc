@@ -1,0 +1,131 @@
+// rtfgo-stream over DDS (StreamConfig::url "dds://DOMAIN", rtfgo::Client's DDS
+// transport) against an in-process server with its DDS adapter, inside a
+// private network namespace (skipped when unshare(CLONE_NEWNET) is not
+// permitted): the shipped coast dataset gives rtfgo-replay --tau 2's smoothed
+// table and the real-time table within the tolerances of
+// tests/client_stream_test.cc.
+#include <gtest/gtest.h>
+#include <net/if.h>
+#include <sched.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "server/dds_adapter.h"
+#include "server/test_http_server.h"
+#include "tools/replay/replay.h"
+#include "tools/stream/stream.h"
+
+namespace rtfgo {
+namespace {
+
+bool enterPrivateNetns() {
+  if (unshare(CLONE_NEWNET) != 0) return false;
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return false;
+  ifreq ifr;
+  std::memset(&ifr, 0, sizeof ifr);
+  std::strncpy(ifr.ifr_name, "lo", IFNAMSIZ - 1);
+  bool ok = ioctl(fd, SIOCGIFFLAGS, &ifr) == 0;
+  ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP | IFF_RUNNING);
+  ok = ok && ioctl(fd, SIOCSIFFLAGS, &ifr) == 0;
+  close(fd);
+  return ok;
+}
+
+class Netns : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    isolated = enterPrivateNetns();
+    std::printf("[ netns    ] %s\n", isolated ? "private network namespace (lo only)"
+                                              : "unshare(CLONE_NEWNET) not permitted: DDS tests skipped");
+  }
+  static inline bool isolated = false;
+};
+const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new Netns);
+
+std::string sourceDir() {
+  const char* env = std::getenv("RTFGO_SOURCE_DIR");
+  const std::string file = __FILE__;
+  return env != nullptr ? env : file.substr(0, file.rfind("/tests/"));
+}
+
+// A Service with HTTP (port 0) and DDS adapters on `domain`.
+struct DdsServer {
+  explicit DdsServer(int domain) : http(config(domain)) {
+    Result<std::unique_ptr<server::DdsAdapter>> d = server::DdsAdapter::create(&http.svc);
+    EXPECT_TRUE(d.ok()) << d.status().toString();
+    if (d.ok()) dds = std::move(d.value());
+  }
+  static server::ServerConfig config(int domain) {
+    server::ServerConfig c;
+    c.workers = 2;
+    c.http_threads = 4;
+    c.dds = true;
+    c.dds_domain = domain;
+    c.late_tolerance_s = 0.2;  // IMU and GNSS topics are read in any order
+    return c;
+  }
+  server::testing::LoopbackHttpServer http;
+  std::unique_ptr<server::DdsAdapter> dds;
+};
+
+TEST(ClientStreamDds, CoastDatasetOverDdsScoresLikeReplay) {
+  if (!Netns::isolated) GTEST_SKIP() << "no private network namespace (unshare(CLONE_NEWNET) not permitted)";
+  const std::string dir = sourceDir() + "/tests/data/drive-0708";
+  if (access((dir + "/imu.csv").c_str(), R_OK) != 0) GTEST_SKIP() << "no dataset at " << dir;
+  // config/estimator.json without the wall-time cap on solves (deterministic under load).
+  const std::string cfg = ::testing::TempDir() + "/client_stream_dds_estimator.json";
+  {
+    std::ifstream in(sourceDir() + "/config/estimator.json");
+    nlohmann::json j = nlohmann::json::parse(in);
+    j["max_solve_time_s"] = 10.0;
+    std::ofstream(cfg) << j.dump(2);
+  }
+  const int domain = 40 + static_cast<int>(getpid() % 100);
+  DdsServer server(domain);
+  ASSERT_NE(server.dds, nullptr);
+
+  stream::StreamConfig c;
+  c.url = "dds://" + std::to_string(domain);
+  c.dataset_dir = dir;
+  c.gnss_path = dir + "/gnss_coast.pos";
+  c.config_path = cfg;
+  c.max_propagation_s = 15.0;
+  c.vehicle_id = "drive-0708-dds";
+  c.client.dds_reply_timeout_s = 2.0;
+  Result<stream::StreamResult> r = stream::runStream(c);
+  ASSERT_TRUE(r.ok()) << r.status().toString();
+  EXPECT_EQ(r->imu_sent, 54858u);
+  EXPECT_EQ(r->imu_accepted, r->imu_sent);
+  EXPECT_EQ(r->gnss_accepted, r->gnss_sent);
+  EXPECT_EQ(r->rejected, 0u);
+  EXPECT_FALSE(server.http.svc.estimate(c.vehicle_id, std::nullopt).ok());  // deleted over DDS
+
+  replay::ReplayConfig rc;
+  rc.dataset_dir = dir;
+  rc.gnss_path = c.gnss_path;
+  rc.config_path = cfg;
+  rc.max_propagation_s = 15.0;
+  rc.tau = 2;
+  Result<replay::ReplayResult> sm = replay::runReplay(rc);
+  rc.tau = 0;
+  Result<replay::ReplayResult> rt = replay::runReplay(rc);
+  ASSERT_TRUE(sm.ok() && rt.ok());
+  ASSERT_EQ(r->smoothed_metrics.size(), sm->metrics.size());
+  ASSERT_EQ(r->realtime_metrics.size(), rt->metrics.size());
+  for (std::size_t k = 0; k < sm->metrics.size(); ++k) {
+    EXPECT_EQ(r->smoothed_metrics[k].solved_epochs, sm->metrics[k].solved_epochs) << sm->metrics[k].segment;
+    // 1e-5 m as over HTTP (tests/client_stream_test.cc).
+    EXPECT_NEAR(r->smoothed_metrics[k].rmse_3d_m, sm->metrics[k].rmse_3d_m, 1e-5) << sm->metrics[k].segment;
+    EXPECT_NEAR(r->realtime_metrics[k].rmse_3d_m, rt->metrics[k].rmse_3d_m, 0.15) << rt->metrics[k].segment;
+    EXPECT_NEAR(r->realtime_metrics[k].availability_pct, rt->metrics[k].availability_pct, 1.0) << rt->metrics[k].segment;
+  }
+}
+
+}  // namespace
+}  // namespace rtfgo
