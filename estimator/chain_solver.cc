@@ -208,17 +208,28 @@ ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vect
       Eigen::Map<Eigen::Matrix<double, kSpeedBiasSize, 1>> sb_i(speed_biases[i]);
       sb_i += delta[i].tail<kSpeedBiasSize>();
     }
+    // Cost only first: a rejected step, or the last one, needs no Jacobians.
     double new_cost = 0.0;
-    Normal ne_new;
-    if (evaluate(w, factors, &new_cost, &ne_new) && new_cost <= cost) {
+    if (evaluate(w, factors, &new_cost, nullptr) && new_cost <= cost) {
       const double decrease = cost - new_cost;
+      const double lambda_used = lambda;
       cost = new_cost;
-      ne = std::move(ne_new);
       lambda = std::max(lambda / 10.0, 1e-12);
-      if (decrease <= options.function_tolerance * std::max(cost, 1e-12)) {
+      // Converged when the step changed little, or when an (undamped)
+      // Gauss-Newton step did nearly what the quadratic model predicted: with
+      // a relative model error ε the next step would gain about ε² times this
+      // one (quadratic convergence), so stop if even that is below tolerance.
+      const double tol_cost = options.function_tolerance * std::max(cost, 1e-12);
+      const double eps = std::abs(decrease - predicted) / std::max(predicted, 1e-300);
+      const bool small = decrease <= tol_cost;
+      const bool model_exact = lambda_used <= 1e-6 && eps * eps * decrease <= tol_cost;
+      if (small || model_exact) {
         sum.termination = "CONVERGENCE";
         break;
       }
+      if (sum.iterations >= options.max_iterations) break;
+      double c = 0.0;
+      if (!evaluate(w, factors, &c, &ne)) break;  // keep the (valid, better) point
     } else {
       // Reject the step: restore and damp harder.
       for (int i = 0; i < n; ++i) {
