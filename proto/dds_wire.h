@@ -99,4 +99,11 @@ bool parseEstimateKind(const char* s, EstimateKind* out);
 const char* statusName(EstimateStatus s);
 const char* kindName(EstimateKind k);
 
+// Moves the calling process into a fresh network namespace holding only `lo`,
+// brought up: no packet can leave the host (DDS tests, rtfgo-load). Call it
+// before any thread exists. False if not permitted (no CAP_SYS_ADMIN / user
+// namespaces) or `lo` cannot be raised; the process is then unchanged or
+// isolated without a usable loopback, as the caller reports.
+bool enterPrivateNetworkNamespace();
+
 }  // namespace rtfgo::dds_wire

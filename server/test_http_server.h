@@ -1,11 +1,13 @@
-// Test helper (header-only, GoogleTest): a Service with its HTTP adapter listening
-// on a free loopback port, for the server and client integration tests.
+// Test helpers (header-only, GoogleTest): a Service with its HTTP adapter listening
+// on a free loopback port (and optionally its DDS adapter), for the server and
+// client integration tests.
 #pragma once
 
 #include <gtest/gtest.h>
 
 #include <string>
 
+#include "server/dds_adapter.h"
 #include "server/http_server.h"
 #include "server/server_config.h"
 #include "server/service.h"
@@ -24,5 +26,29 @@ struct LoopbackHttpServer {
   HttpServer http;
   int port = 0;
 };
+
+// The same with the DDS adapter on `config.dds_domain` as well (DDS and HTTP
+// feed the same sessions).
+struct LoopbackDdsServer {
+  explicit LoopbackDdsServer(const ServerConfig& config) : http(config) {
+    Result<std::unique_ptr<DdsAdapter>> d = DdsAdapter::create(&http.svc);
+    EXPECT_TRUE(d.ok()) << d.status().toString();
+    if (d.ok()) dds = std::move(d.value());
+  }
+  LoopbackHttpServer http;
+  std::unique_ptr<DdsAdapter> dds;
+};
+
+// Config of the DDS test servers: 2 workers, 4 HTTP threads, DDS on `domain`,
+// a 0.2 s reorder window (IMU and GNSS topics are read in any order).
+inline ServerConfig ddsTestConfig(int domain) {
+  ServerConfig c;
+  c.workers = 2;
+  c.http_threads = 4;
+  c.dds = true;
+  c.dds_domain = domain;
+  c.late_tolerance_s = 0.2;
+  return c;
+}
 
 }  // namespace rtfgo::server::testing

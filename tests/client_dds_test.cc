@@ -19,6 +19,7 @@
 #include <mutex>
 #include <thread>
 
+#include "tests/support/netns.h"
 #include "io/config_json.h"
 #include "rtfgo/client.h"
 #include "server/dds_adapter.h"
@@ -30,55 +31,16 @@ namespace {
 
 namespace st = server::testing;
 
-bool enterPrivateNetns() {
-  if (unshare(CLONE_NEWNET) != 0) return false;
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  if (fd < 0) return false;
-  ifreq ifr;
-  std::memset(&ifr, 0, sizeof ifr);
-  std::strncpy(ifr.ifr_name, "lo", IFNAMSIZ - 1);
-  bool ok = ioctl(fd, SIOCGIFFLAGS, &ifr) == 0;
-  ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP | IFF_RUNNING);
-  ok = ok && ioctl(fd, SIOCSIFFLAGS, &ifr) == 0;
-  close(fd);
-  return ok;
-}
-
-class Netns : public ::testing::Environment {
- public:
-  void SetUp() override {
-    isolated = enterPrivateNetns();
-    std::printf("[ netns    ] %s\n", isolated ? "private network namespace (lo only)"
-                                              : "unshare(CLONE_NEWNET) not permitted: DDS tests skipped");
-  }
-  static inline bool isolated = false;
-};
-const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new Netns);
-
-#define REQUIRE_NETNS() \
-  if (!Netns::isolated) GTEST_SKIP() << "no private network namespace (unshare(CLONE_NEWNET) not permitted)"
-
 int testDomain() { return 10 + static_cast<int>(getpid() % 100); }
 
-// A Service with HTTP (port 0) and DDS adapters.
-struct DdsServer {
-  explicit DdsServer(int domain) : http(config(domain)) {
-    Result<std::unique_ptr<server::DdsAdapter>> d = server::DdsAdapter::create(&http.svc);
-    EXPECT_TRUE(d.ok()) << d.status().toString();
-    if (d.ok()) dds = std::move(d.value());
-  }
+// A Service with HTTP (port 0) and DDS adapters; sessions are created explicitly.
+struct DdsServer : st::LoopbackDdsServer {
+  explicit DdsServer(int domain) : st::LoopbackDdsServer(config(domain)) {}
   static server::ServerConfig config(int domain) {
-    server::ServerConfig c;
-    c.workers = 2;
-    c.http_threads = 4;
-    c.dds = true;
-    c.dds_domain = domain;
-    c.late_tolerance_s = 0.2;  // IMU and GNSS topics are read in any order
+    server::ServerConfig c = st::ddsTestConfig(domain);
     c.create_on_first_data = false;
     return c;
   }
-  st::LoopbackHttpServer http;
-  std::unique_ptr<server::DdsAdapter> dds;
 };
 
 ClientOptions ddsOptions() {

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "tests/support/netns.h"
 #include "server/dds_adapter.h"
 #include "server/test_http_server.h"
 #include "tools/replay/replay.h"
@@ -23,31 +24,6 @@
 namespace rtfgo {
 namespace {
 
-bool enterPrivateNetns() {
-  if (unshare(CLONE_NEWNET) != 0) return false;
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  if (fd < 0) return false;
-  ifreq ifr;
-  std::memset(&ifr, 0, sizeof ifr);
-  std::strncpy(ifr.ifr_name, "lo", IFNAMSIZ - 1);
-  bool ok = ioctl(fd, SIOCGIFFLAGS, &ifr) == 0;
-  ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP | IFF_RUNNING);
-  ok = ok && ioctl(fd, SIOCSIFFLAGS, &ifr) == 0;
-  close(fd);
-  return ok;
-}
-
-class Netns : public ::testing::Environment {
- public:
-  void SetUp() override {
-    isolated = enterPrivateNetns();
-    std::printf("[ netns    ] %s\n", isolated ? "private network namespace (lo only)"
-                                              : "unshare(CLONE_NEWNET) not permitted: DDS tests skipped");
-  }
-  static inline bool isolated = false;
-};
-const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new Netns);
-
 std::string sourceDir() {
   const char* env = std::getenv("RTFGO_SOURCE_DIR");
   const std::string file = __FILE__;
@@ -55,27 +31,12 @@ std::string sourceDir() {
 }
 
 // A Service with HTTP (port 0) and DDS adapters on `domain`.
-struct DdsServer {
-  explicit DdsServer(int domain) : http(config(domain)) {
-    Result<std::unique_ptr<server::DdsAdapter>> d = server::DdsAdapter::create(&http.svc);
-    EXPECT_TRUE(d.ok()) << d.status().toString();
-    if (d.ok()) dds = std::move(d.value());
-  }
-  static server::ServerConfig config(int domain) {
-    server::ServerConfig c;
-    c.workers = 2;
-    c.http_threads = 4;
-    c.dds = true;
-    c.dds_domain = domain;
-    c.late_tolerance_s = 0.2;  // IMU and GNSS topics are read in any order
-    return c;
-  }
-  server::testing::LoopbackHttpServer http;
-  std::unique_ptr<server::DdsAdapter> dds;
+struct DdsServer : server::testing::LoopbackDdsServer {
+  explicit DdsServer(int domain) : server::testing::LoopbackDdsServer(server::testing::ddsTestConfig(domain)) {}
 };
 
 TEST(ClientStreamDds, CoastDatasetOverDdsScoresLikeReplay) {
-  if (!Netns::isolated) GTEST_SKIP() << "no private network namespace (unshare(CLONE_NEWNET) not permitted)";
+  REQUIRE_NETNS();
   const std::string dir = sourceDir() + "/tests/data/drive-0708";
   if (access((dir + "/imu.csv").c_str(), R_OK) != 0) GTEST_SKIP() << "no dataset at " << dir;
   // config/estimator.json without the wall-time cap on solves (deterministic under load).

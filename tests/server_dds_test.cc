@@ -21,6 +21,7 @@
 #include <map>
 #include <thread>
 
+#include "tests/support/netns.h"
 #include "io/config_json.h"
 #include "rtfgo.h"
 #include "server/dds_adapter.h"
@@ -29,30 +30,6 @@
 
 namespace rtfgo::server {
 namespace {
-
-bool enterPrivateNetns() {
-  if (unshare(CLONE_NEWNET) != 0) return false;
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  if (fd < 0) return false;
-  ifreq ifr;
-  std::memset(&ifr, 0, sizeof ifr);
-  std::strncpy(ifr.ifr_name, "lo", IFNAMSIZ - 1);
-  bool ok = ioctl(fd, SIOCGIFFLAGS, &ifr) == 0;
-  ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP | IFF_RUNNING);
-  ok = ok && ioctl(fd, SIOCSIFFLAGS, &ifr) == 0;
-  close(fd);
-  return ok;
-}
-
-class Netns : public ::testing::Environment {
- public:
-  void SetUp() override {
-    isolated = enterPrivateNetns();
-    std::printf("[ netns    ] %s\n", isolated ? "private network namespace (lo only)" : "host loopback");
-  }
-  static inline bool isolated = false;
-};
-const auto* const kEnv = ::testing::AddGlobalTestEnvironment(new Netns);
 
 // Domain ids differ per process so parallel runs outside a namespace do not mix.
 int testDomain() { return 100 + static_cast<int>(getpid() % 100); }

@@ -15,6 +15,7 @@
 #include <iostream>
 #include <string>
 
+#include "proto/dds_wire.h"
 #include "tools/load/load.h"
 
 namespace {
@@ -52,22 +53,6 @@ const char* kUsage = R"(rtfgo-load: N concurrent vehicles streaming to rtfgo-ser
   --json                  print one JSON object; --quiet: nothing but errors
   --metrics-out FILE      spawned server's /metrics text at the end
 )";
-
-// Moves this process (before any thread exists) into a fresh network
-// namespace with only `lo`, up: no packet can leave the host.
-bool enterPrivateNetns() {
-  if (unshare(CLONE_NEWNET) != 0) return false;
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  if (fd < 0) return false;
-  ifreq ifr;
-  std::memset(&ifr, 0, sizeof ifr);
-  std::strncpy(ifr.ifr_name, "lo", IFNAMSIZ - 1);
-  bool ok = ioctl(fd, SIOCGIFFLAGS, &ifr) == 0;
-  ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP | IFF_RUNNING);
-  ok = ok && ioctl(fd, SIOCSIFFLAGS, &ifr) == 0;
-  close(fd);
-  return ok;
-}
 
 bool number(const char* s, double* out) {
   char* end = nullptr;
@@ -180,7 +165,7 @@ int main(int argc, char** argv) {
   }
   // A spawned DDS server and its clients talk inside a private network
   // namespace when the kernel lets us (first, before any thread starts).
-  if (c.transport == Transport::kDds && c.url.empty() && netns) c.isolated = enterPrivateNetns();
+  if (c.transport == Transport::kDds && c.url.empty() && netns) c.isolated = rtfgo::dds_wire::enterPrivateNetworkNamespace();
   if (require_netns && !c.isolated) {
     std::fprintf(stderr, "rtfgo-load: no private network namespace permitted (unshare(CLONE_NEWNET))\n");
     return 3;
