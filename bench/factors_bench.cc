@@ -7,7 +7,10 @@
 #include <random>
 #include <vector>
 
+#include "estimator/factors/bias_factor.h"
 #include "estimator/factors/gnss_position_factor.h"
+#include "estimator/factors/gnss_velocity_factor.h"
+#include "estimator/factors/motion_factors.h"
 #include "estimator/factors/linear_prior_factor.h"
 #include "estimator/marginalization.h"
 
@@ -52,6 +55,64 @@ void BM_GnssPositionEvaluate(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_GnssPositionEvaluate);
+
+// Evaluates a cost function with all Jacobians (buffers sized from the cost).
+void evaluateLoop(benchmark::State& state, const ceres::CostFunction& f, const std::vector<Eigen::VectorXd>& x) {
+  std::vector<const double*> params;
+  for (const Eigen::VectorXd& b : x) params.push_back(b.data());
+  std::vector<double> r(f.num_residuals());
+  std::vector<std::vector<double>> J;
+  std::vector<double*> jacs;
+  for (int size : f.parameter_block_sizes()) J.emplace_back(static_cast<std::size_t>(size * f.num_residuals()));
+  for (auto& j : J) jacs.push_back(j.data());
+  for (auto _ : state) {
+    f.Evaluate(params.data(), r.data(), jacs.data());
+    benchmark::DoNotOptimize(r.data());
+    benchmark::DoNotOptimize(jacs.data());
+  }
+}
+
+Eigen::VectorXd randomSpeedBias(std::mt19937& rng) {
+  Eigen::VectorXd sb(9);
+  sb << randomVector(rng, 3, 15.0), randomVector(rng, 3, 0.1), randomVector(rng, 3, 0.01);
+  return sb;
+}
+
+void BM_GnssPositionLeverEvaluate(benchmark::State& state) {
+  std::mt19937 rng(2);
+  const GnssPositionLeverFactor f(randomVector(rng, 3, 30.0), Eigen::Vector3d(0.04, 0.05, 0.2).asDiagonal());
+  evaluateLoop(state, f, {randomPose(rng), randomVector(rng, 3, 1.0)});
+}
+BENCHMARK(BM_GnssPositionLeverEvaluate);
+
+void BM_GnssVelocityEvaluate(benchmark::State& state) {
+  std::mt19937 rng(3);
+  const GnssVelocityFactor f(randomVector(rng, 3, 15.0), Eigen::Vector3d(0.01, 0.01, 0.04).asDiagonal(),
+                             Eigen::Vector3d(0.3, -0.1, 1.2), Eigen::Vector3d(0.01, -0.02, 0.3));
+  evaluateLoop(state, f, {randomPose(rng), randomSpeedBias(rng)});
+}
+BENCHMARK(BM_GnssVelocityEvaluate);
+
+void BM_BiasRandomWalkEvaluate(benchmark::State& state) {
+  std::mt19937 rng(4);
+  const BiasRandomWalkFactor f(1.0, ImuNoise{});
+  evaluateLoop(state, f, {randomSpeedBias(rng), randomSpeedBias(rng)});
+}
+BENCHMARK(BM_BiasRandomWalkEvaluate);
+
+void BM_ZeroVelocityEvaluate(benchmark::State& state) {
+  std::mt19937 rng(5);
+  const ZeroVelocityFactor f(0.1);
+  evaluateLoop(state, f, {randomSpeedBias(rng)});
+}
+BENCHMARK(BM_ZeroVelocityEvaluate);
+
+void BM_NonHolonomicEvaluate(benchmark::State& state) {
+  std::mt19937 rng(6);
+  const NonHolonomicFactor f(Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal(), 0.11);
+  evaluateLoop(state, f, {randomPose(rng), randomSpeedBias(rng)});
+}
+BENCHMARK(BM_NonHolonomicEvaluate);
 
 // A 15 x 15 prior on one node {pose, speed-bias}, evaluated with Jacobians.
 void BM_LinearPriorOneNode(benchmark::State& state) {
