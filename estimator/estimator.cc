@@ -46,6 +46,7 @@ struct Estimator::Impl {
   std::shared_ptr<Preintegration> prop;  // newest node -> newest IMU sample
   Counters counters;
   UpdateSummary last_summary;
+  double newest_state_cost = 0.0;  // the newest node's own cost after the last update (EstimateLatency::state_cost)
   std::optional<Estimate> finished_at;  // the current estimate when finish() ended the stream
   std::vector<Estimate> smoothed_out;
   std::vector<Estimate> finals;
@@ -74,6 +75,7 @@ struct Estimator::Impl {
                                      ? std::numeric_limits<double>::infinity()
                                      : nsToSeconds(x.t_ns - last_accepted_fix_t_ns);
     e.latency.fixes_rejected = static_cast<int>(counters.gnss_gated);
+    e.latency.state_cost = newest_state_cost;  // current: the state it propagates from
     return e;
   }
 
@@ -84,6 +86,7 @@ struct Estimator::Impl {
                               EstimateKind::kSmoothed);
       e.state_id = n.id;
       e.latency.refined_epochs = n.refined_epochs;
+      e.latency.state_cost = n.state_cost;
       smoothed_out.push_back(e);
     }
     for (const NodeOutput& n : smoother->takeFinal()) {
@@ -91,6 +94,7 @@ struct Estimator::Impl {
                               EstimateKind::kFinal);
       e.state_id = n.id;
       e.latency.refined_epochs = n.refined_epochs;
+      e.latency.state_cost = n.state_cost;
       finals.push_back(e);
     }
   }
@@ -159,6 +163,7 @@ struct Estimator::Impl {
     summary->t_ns = t_ns;
     summary->from_gnss = is_gnss_epoch;
     last_summary = *summary;
+    newest_state_cost = smoother->initialized() ? smoother->newestStateCost() : 0.0;
     const NavState& x = smoother->newest();
     const bool finite = x.p_w_b.allFinite() && x.v_w.allFinite() && x.q_w_b.coeffs().allFinite();
     if (!summary->solver_usable || !finite) {
@@ -250,6 +255,7 @@ struct Estimator::Impl {
     summary->status = EstimateStatus::kFused;
     summary->total_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     last_summary = *summary;
+    newest_state_cost = smoother->initialized() ? smoother->newestStateCost() : 0.0;
     last_accepted_fix_t_ns = fix.t_ns;
     newest_node_fused = true;
     ++counters.gnss_accepted;
@@ -291,6 +297,7 @@ struct Estimator::Impl {
       summary.total_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       summary.status = EstimateStatus::kFused;
       last_summary = summary;
+      newest_state_cost = smoother->initialized() ? smoother->newestStateCost() : 0.0;
       ++counters.gnss_accepted;
       collectOutputs();
       resetPropagation();

@@ -448,7 +448,31 @@ NodeOutput FixedLagSmoother::output(const Node& node) const {
   out.is_gnss_epoch = node.is_gnss_epoch;
   out.has_fix = node.has_fix;
   out.refined_epochs = gnss_epochs_ - node.gnss_seq;
+  out.state_cost = stateCost(node);
   return out;
+}
+
+double FixedLagSmoother::stateCost(const Node& node) const {
+  // The node's share of the objective: ½ Σ ρ(|r_f|²) over the factors f that
+  // touch it (IMU and bias factors to its neighbours, its unary factors, a prior
+  // on it), at the current solution — the "cost of the state" of RTFGO's per-state
+  // analysis. Evaluated only when the node is released.
+  double cost = 0.0;
+  std::vector<const double*> params;
+  std::vector<double> r;
+  for (const auto& rec : factors_) {
+    if (!rec->touches(&node)) continue;
+    params.clear();
+    for (const auto& b : rec->blocks) params.push_back(b.first->data(b.second));
+    r.resize(static_cast<std::size_t>(rec->cost->num_residuals()));
+    if (!rec->cost->Evaluate(params.data(), r.data(), nullptr)) continue;
+    double s = 0.0;
+    for (double v : r) s += v * v;
+    double rho[3] = {s, 1.0, 0.0};
+    if (rec->loss != nullptr) rec->loss->Evaluate(s, rho);
+    cost += 0.5 * rho[0];
+  }
+  return cost;
 }
 
 void FixedLagSmoother::releaseSmoothed() {

@@ -57,6 +57,7 @@ struct NodeOutput {
   bool is_gnss_epoch = false;
   bool has_fix = false;                      // an accepted GNSS fix is attached
   int refined_epochs = 0;
+  double state_cost = 0.0;  // ½Σρ(|r|²) of the factors touching the node, at release, 1
   EstimateLatency latency;
 };
 
@@ -91,6 +92,8 @@ class FixedLagSmoother {
   void finish();
 
   int windowSize() const { return static_cast<int>(nodes_.size()); }
+  // ½Σρ(|r|²) of the factors touching the newest node, at the current solution.
+  double newestStateCost() const { return stateCost(*nodes_.back()); }
   // The antenna lever arm in use: the online estimate when estimate_lever_arm
   // is on (after the last solve), else options.l_b_ant_m. Body frame, m.
   Eigen::Vector3d leverArm() const;
@@ -107,6 +110,7 @@ class FixedLagSmoother {
   void marginalizeOldest(UpdateSummary* summary);
   void releaseSmoothed();
   NodeOutput output(const Node& node) const;
+  double stateCost(const Node& node) const;
 
   EstimatorOptions options_;
   Eigen::Vector3d g_w_;

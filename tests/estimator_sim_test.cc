@@ -172,9 +172,18 @@ TEST(EstimatorSim, SmoothingLatencyReleasesRefinedStates) {
   o.smoothing_latency = 3;
   SimRun r = runSim(d, o);
   ASSERT_GT(r.smoothed.size(), 30u);
+  double cost_sum = 0.0;
   for (std::size_t k = 0; k + 3 < r.smoothed.size(); ++k) {
     EXPECT_GE(r.smoothed[k].latency.refined_epochs, 3);
+    // The state's own cost: finite, non-negative, and of the order of its
+    // residual count (matched noise: E[½|r|²] = m/2, ~ 15 + 15 + 3 + ... rows).
+    EXPECT_TRUE(std::isfinite(r.smoothed[k].latency.state_cost));
+    EXPECT_GE(r.smoothed[k].latency.state_cost, 0.0);
+    cost_sum += r.smoothed[k].latency.state_cost;
   }
+  const double mean_cost = cost_sum / static_cast<double>(r.smoothed.size() - 3);
+  EXPECT_GT(mean_cost, 1.0);
+  EXPECT_LT(mean_cost, 100.0);
   const TimeNs t0 = d.imu.front().t_ns + 10 * kNsPerS;
   EXPECT_LT(rmsePosition(d, r.smoothed, t0), rmsePosition(d, r.fused, t0));
 }

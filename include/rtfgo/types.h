@@ -70,6 +70,7 @@ struct EstimateLatency {
   int refined_epochs = 0;          // future GNSS epochs folded in (smoothed/final)
   double since_last_fix_s = 0.0;   // query time - last accepted fix time, s
   int fixes_rejected = 0;          // fixes rejected by gating so far (session total)
+  double state_cost = 0.0;         // ½Σρ(|r|²) of the factors touching the state (smoothed/final: at its release; current: the newest state), 1
 };
 
 // A navigation estimate at one time, at the IMU unless stated otherwise.

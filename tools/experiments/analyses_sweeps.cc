@@ -25,20 +25,20 @@ double availOf(const RunOutcome& r, std::size_t k) {
   return m ? m->availability_pct : NAN;
 }
 
-// The window's final cost after the update that released the output nearest to
-// t_ns (its newest fix), NaN if none within 0.6 s.
-double releaseCost(const RunOutcome& r, TimeNs t_ns) {
+// The state's own optimization cost (½Σρ(|r|²) of the factors touching it, at
+// its release; EstimateLatency::state_cost) of the output nearest to t_ns, NaN
+// if none within 0.6 s.
+double stateCostAt(const RunOutcome& r, TimeNs t_ns) {
   const TimeNs tol = 600'000'000;
-  auto it = std::lower_bound(r.output_release.begin(), r.output_release.end(), std::make_pair(t_ns - tol, TimeNs{0}));
-  TimeNs best_dt = std::numeric_limits<TimeNs>::max(), meas = 0;
-  for (; it != r.output_release.end() && it->first <= t_ns + tol; ++it) {
+  TimeNs best_dt = std::numeric_limits<TimeNs>::max();
+  double cost = NAN;
+  auto it = std::lower_bound(r.output_state_cost.begin(), r.output_state_cost.end(),
+                             std::make_pair(t_ns - tol, -std::numeric_limits<double>::infinity()));
+  for (; it != r.output_state_cost.end() && it->first <= t_ns + tol; ++it) {
     const TimeNs dt = std::abs(it->first - t_ns);
-    if (dt < best_dt) best_dt = dt, meas = it->second;
+    if (dt < best_dt) best_dt = dt, cost = it->second;
   }
-  if (best_dt == std::numeric_limits<TimeNs>::max()) return NAN;
-  auto c = r.gnss_update_final_cost.upper_bound(meas);  // the update at (or just before) that fix
-  if (c == r.gnss_update_final_cost.begin()) return NAN;
-  return std::prev(c)->second;
+  return cost;
 }
 
 std::vector<plot::Series> perSegmentSeries(const DatasetRuns& d, const std::string& suffix) {
@@ -120,15 +120,15 @@ Section tauSweepSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
   if (by_err.size() > 1) chosen.push_back(by_err[by_err.size() / 2]);
   Table st;
   st.id = "tau_states";
-  st.title = d.spec.label + ": error and window cost of two states vs tau";
-  st.columns = {"epoch [GPS s]", "tau", "3D error [m]", "window final cost"};
+  st.title = d.spec.label + ": error and optimization cost of two states vs tau";
+  st.columns = {"epoch [GPS s]", "tau", "3D error [m]", "state cost"};
   plot::Figure fe, fc;
   fe.title = d.spec.label + ": 3D error of two states vs tau (lag inf)";
   fe.x_label = "smoothing latency tau [GNSS epochs]";
   fe.y_label = "3D error of the state [m]";
-  fc.title = d.spec.label + ": window cost at the state's release vs tau (lag inf)";
+  fc.title = d.spec.label + ": optimization cost of two states vs tau (lag inf)";
   fc.x_label = fe.x_label;
-  fc.y_label = "final cost of the window (Ceres, 1/2 sum of squares) [1]";
+  fc.y_label = "cost of the state: 1/2 sum rho(|r|^2) of its factors [1]";
   fc.log_y = true;
   const TimeNs t0 = runs.front()->scored.errors.front().t_ns;
   for (std::size_t i : chosen) {
@@ -137,7 +137,7 @@ Section tauSweepSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
     plot::Series se{name, {}, {}, "linespoints"}, sc{name, {}, {}, "linespoints"};
     for (std::size_t r = 0; r < runs.size(); ++r) {
       const double e = runs[r]->scored.errors[i].err_enu_m.norm();
-      const double c = releaseCost(*runs[r], t_ns);
+      const double c = stateCostAt(*runs[r], t_ns);
       st.rows.push_back({Cell::num(1e-9 * static_cast<double>(t_ns), 3), Cell::num(taus[r], 0), Cell::num(e, 3),
                          Cell::num(c, 1)});
       se.x.push_back(taus[r]);
@@ -152,7 +152,7 @@ Section tauSweepSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
       const double e_max = rm.scored.errors[i].err_enu_m.norm();
       fe.series.push_back(hline(name + ", tau max", 0.0, taus.back(), e_max));
       st.rows.push_back({Cell::num(1e-9 * static_cast<double>(t_ns), 3), Cell::str("max"), Cell::num(e_max, 3),
-                         Cell::num(releaseCost(rm, t_ns), 1)});
+                         Cell::num(stateCostAt(rm, t_ns), 1)});
     }
   }
   figs.add(fe, "tau_states_error", &s);
@@ -160,8 +160,8 @@ Section tauSweepSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
   s.tables.push_back(st);
   s.notes.push_back(
       "Per-state figure: the states at the whole-track truth epochs with the largest and the median real-time "
-      "error. The estimator does not expose a per-state share of the cost, so the cost plotted is the whole "
-      "window's final Ceres cost after the update that released the state (it grows with tau as factors are added).");
+      "error. The cost is the state's own share of the objective when it is released: 1/2 sum rho(|r|^2) over the "
+      "factors touching it (IMU and bias factors to its neighbours, its GNSS/ZUPT/NHC factors, a prior on it).");
   return s;
 }
 

@@ -42,6 +42,8 @@ struct RunOutcome {
   // each GNSS-epoch update, by node time.
   std::vector<std::pair<TimeNs, TimeNs>> output_release;
   std::map<TimeNs, double> gnss_update_final_cost;
+  // (output time, the state's own cost at its release: EstimateLatency::state_cost), in output order.
+  std::vector<std::pair<TimeNs, double>> output_state_cost;
 };
 
 // Key of a configuration: equal keys give the same run.
