@@ -49,11 +49,7 @@ RunOutcome runOne(const replay::ReplayConfig& config, const DatasetTruth& truth,
     // fused_only drops smoothed/final outage nodes; real-time outputs already obey the cap.
     if (!isValid(e) || (fused_only && e.kind != EstimateKind::kCurrent && e.status != EstimateStatus::kFused)) continue;
     est.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m});
-    out.output_release.emplace_back(e.t_ns, e.latency.measurement_t_ns);
     out.output_state_cost.emplace_back(e.t_ns, e.latency.state_cost);
-  }
-  for (const UpdateSummary& u : res.updates) {
-    if (u.from_gnss) out.gnss_update_final_cost[u.t_ns] = u.final_cost;
   }
   out.scored = score(truth, est);
   return out;

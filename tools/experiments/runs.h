@@ -37,12 +37,8 @@ struct RunOutcome {
   double wall_time_s = 0.0;              // estimator only
   double update_mean_ms = 0.0, update_median_ms = 0.0, update_p99_ms = 0.0;  // GNSS-epoch updates
   std::size_t gnss_gated = 0, resets = 0, outputs = 0;
-  // For the per-state figure: each scored output's time and the time of the
-  // newest fix folded in when it was released; the window's final cost after
-  // each GNSS-epoch update, by node time.
-  std::vector<std::pair<TimeNs, TimeNs>> output_release;
-  std::map<TimeNs, double> gnss_update_final_cost;
-  // (output time, the state's own cost at its release: EstimateLatency::state_cost), in output order.
+  // For the per-state figure: (output time, the state's own cost at its
+  // release: EstimateLatency::state_cost), in output order.
   std::vector<std::pair<TimeNs, double>> output_state_cost;
 };
 

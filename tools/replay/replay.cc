@@ -94,7 +94,6 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
 
   auto record = [&](const std::vector<UpdateSummary>& summaries) {
     for (const UpdateSummary& s : summaries) {
-      res.updates.push_back(s);
       if (s.from_gnss && s.total_time_s > 0.0) res.update_times_s.push_back(s.total_time_s);
       res.build_time_s += s.build_time_s;
       res.solve_time_s += s.solve_time_s;

@@ -39,7 +39,6 @@ struct ReplayResult {
   std::vector<double> update_times_s;      // per GNSS-epoch update (whole update), s
   double build_time_s = 0.0, solve_time_s = 0.0, marginalization_time_s = 0.0;  // sums over updates, s
   std::size_t solver_iterations = 0;       // sum over updates
-  std::vector<UpdateSummary> updates;      // every update summary, in order (costs, timings, gating)
   std::vector<std::string> warnings;
 };
 
