@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "estimator/geodesy.h"
+#include "estimator/fix_screen.h"
 #include "estimator/imu_buffer.h"
 #include "estimator/initializer.h"
 #include "estimator/sample_checks.h"
@@ -27,9 +28,10 @@ constexpr int kGateWarmupFixes = 10;  // state speed below which a quiet IMU mea
 }  // namespace
 
 struct Estimator::Impl {
-  explicit Impl(const EstimatorOptions& o) : options(o) {}
+  explicit Impl(const EstimatorOptions& o) : options(o), screen(o) {}
 
   EstimatorOptions options;
+  FixScreen screen;  // absolute chi^2 gate + fix-to-fix step test (fix_screen.h)
   LocalFrame frame;
   Eigen::Vector3d g_w = Eigen::Vector3d(0, 0, -9.80665);
   ImuBuffer imu;
@@ -39,7 +41,6 @@ struct Estimator::Impl {
   TimeNs last_fix_t_ns = std::numeric_limits<TimeNs>::min();     // newest fix received
   TimeNs last_accepted_fix_t_ns = std::numeric_limits<TimeNs>::min();
   bool newest_node_fused = false;
-  int consecutive_gated = 0;
   int consecutive_high_nis = 0;
   int fixes_since_start = 0;  // accepted fixes since the last (re)initialization
   std::deque<InitFix> recent_fixes;  // last fixes received (accepted or not), for re-anchoring
@@ -79,24 +80,41 @@ struct Estimator::Impl {
     return e;
   }
 
-  void collectOutputs() {
+  // Status of a released node: fused (an accepted fix is attached) or propagating
+  // (IMU/motion only); kNoSolution for a node released by the end of its window
+  // (reset, re-anchor, end of stream) more than max_propagation_s after the window's
+  // last accepted fix: no later fix of that window bridges it, so it is a pure
+  // IMU extrapolation, as the real-time output would say.
+  EstimateStatus releasedStatus(const NodeOutput& n, TimeNs unbridged_after_ns) const {
+    if (n.has_fix) return EstimateStatus::kFused;
+    if (unbridged_after_ns != std::numeric_limits<TimeNs>::min() &&
+        nsToSeconds(n.x.t_ns - unbridged_after_ns) > options.max_propagation_s) {
+      return EstimateStatus::kNoSolution;
+    }
+    return EstimateStatus::kPropagating;
+  }
+
+  void collectOutputs(TimeNs unbridged_after_ns = std::numeric_limits<TimeNs>::min()) {
     for (const NodeOutput& n : smoother->takeSmoothed()) {
-      // fused: the node carries an accepted fix; propagating: an IMU/motion-only node.
-      Estimate e = toEstimate(n.x, n.P, n.has_fix ? EstimateStatus::kFused : EstimateStatus::kPropagating,
-                              EstimateKind::kSmoothed);
+      Estimate e = toEstimate(n.x, n.P, releasedStatus(n, unbridged_after_ns), EstimateKind::kSmoothed);
       e.state_id = n.id;
       e.latency.refined_epochs = n.refined_epochs;
       e.latency.state_cost = n.state_cost;
       smoothed_out.push_back(e);
     }
     for (const NodeOutput& n : smoother->takeFinal()) {
-      Estimate e = toEstimate(n.x, n.P, n.has_fix ? EstimateStatus::kFused : EstimateStatus::kPropagating,
-                              EstimateKind::kFinal);
+      Estimate e = toEstimate(n.x, n.P, releasedStatus(n, unbridged_after_ns), EstimateKind::kFinal);
       e.state_id = n.id;
       e.latency.refined_epochs = n.refined_epochs;
       e.latency.state_cost = n.state_cost;
       finals.push_back(e);
     }
+  }
+
+  // Ends the window (reset, re-anchor, end of stream): every node is released.
+  void releaseWindow() {
+    smoother->finish();
+    collectOutputs(last_accepted_fix_t_ns);
   }
 
   // Earth rate seen by the gyro, in the body frame of the newest state (zero unless
@@ -123,13 +141,12 @@ struct Estimator::Impl {
 
   void reset(const std::string& why, UpdateSummary* summary) {
     if (smoother) {
-      smoother->finish();
-      collectOutputs();
+      releaseWindow();
       smoother->clear();
     }
     init->reset();
     prop.reset();
-    consecutive_gated = 0;
+    screen.clear();
     consecutive_high_nis = 0;
     ++counters.resets;
     summary->reset = true;
@@ -213,15 +230,19 @@ struct Estimator::Impl {
   // Restarts the window at `fix` after a long outage or a run of gated fixes: the
   // position comes from the fix, velocity from the last two fixes (if recent),
   // attitude and biases from the IMU prediction with widened uncertainty.
-  void reanchor(const GnssFix& fix, const GnssMeasurement& m, const std::string& why, UpdateSummary* summary) {
+  // velocity_from_fixes: replace the predicted velocity by the last two fixes' (when the
+  // prediction is not known to move like the fixes); otherwise keep the prediction's.
+  void reanchor(const GnssFix& fix, const GnssMeasurement& m, const std::string& why, bool velocity_from_fixes,
+                UpdateSummary* summary) {
     const auto t0 = std::chrono::steady_clock::now();
     NavState x;
     Matrix15d P;
     smoother->predict(preintegrate(fix.t_ns), &x, &P);
     x.t_ns = fix.t_ns;
     x.p_w_b = m.z_w - x.q_w_b * smoother->leverArm();
-    double sv = 5.0;
-    if (recent_fixes.size() >= 2) {
+    double sv = std::max(0.2, std::sqrt(P.block<3, 3>(kIdxV, kIdxV).diagonal().maxCoeff()));
+    if (velocity_from_fixes) sv = 5.0;
+    if (velocity_from_fixes && recent_fixes.size() >= 2) {
       const InitFix& a = recent_fixes[recent_fixes.size() - 2];
       const InitFix& b = recent_fixes.back();
       const double dt = nsToSeconds(b.t_ns - a.t_ns);
@@ -240,11 +261,9 @@ struct Estimator::Impl {
     P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal() = P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal().cwiseMax(0.1 * 0.1);
     P0.block<3, 3>(kIdxV, kIdxV).diagonal().setConstant(sv * sv);
     P0.block<6, 6>(kIdxBa, kIdxBa) = P.block<6, 6>(kIdxBa, kIdxBa);
-    smoother->finish();
-    collectOutputs();
+    releaseWindow();
     smoother->initialize(x, P0, true, m);
     fixes_since_start = 1;
-    consecutive_gated = 0;
     consecutive_high_nis = 0;
     ++counters.resets;
     summary->reset = true;
@@ -264,7 +283,16 @@ struct Estimator::Impl {
     imu.dropBefore(fix.t_ns - secondsToNs(std::max(2.0, 2.0 * options.init_static_s)));
   }
 
+  // Screens and applies one fix, then records it for the next fix's step test.
   void processFix(const GnssFix& fix, std::vector<UpdateSummary>* out) {
+    const GnssMeasurement m = applyFix(fix, out);
+    if (smoother && smoother->initialized() && smoother->newestTime() == fix.t_ns) {
+      const NavState& x = smoother->newest();
+      screen.remember(fix.t_ns, m.z_w, x.p_w_b + x.q_w_b * smoother->leverArm());
+    }
+  }
+
+  GnssMeasurement applyFix(const GnssFix& fix, std::vector<UpdateSummary>* out) {
     UpdateSummary summary;
     summary.t_ns = fix.t_ns;
     summary.from_gnss = true;
@@ -274,7 +302,7 @@ struct Estimator::Impl {
       init = std::make_unique<Initializer>(options, g_w);
       smoother = std::make_unique<FixedLagSmoother>(options, g_w);
     }
-    const GnssMeasurement m = measurement(fix);
+    GnssMeasurement m = measurement(fix);
     recent_fixes.push_back(InitFix{fix.t_ns, m.z_w, m.cov_w_m2, m.has_velocity, m.z_v_w});
     if (recent_fixes.size() > 3) recent_fixes.pop_front();
     if (!smoother->initialized()) {
@@ -284,7 +312,7 @@ struct Estimator::Impl {
         summary.status = EstimateStatus::kInitializing;
         summary.rejection_reason = "initializing";
         out->push_back(summary);
-        return;
+        return m;
       }
       const auto t0 = std::chrono::steady_clock::now();
       smoother->initialize(r->x0, r->P0, true, m);
@@ -302,24 +330,18 @@ struct Estimator::Impl {
       collectOutputs();
       resetPropagation();
       out->push_back(summary);
-      return;
+      return m;
     }
     if (fix.t_ns <= smoother->newestTime()) {
       summary.rejection_reason = "fix older than the newest state";
       ++counters.gnss_rejected_input;
       out->push_back(summary);
-      return;
+      return m;
     }
     addOutageNodes(fix.t_ns, out);
-    if (!smoother->initialized()) return;  // an outage node failed and reset the session
-    if (silentTooLong(fix.t_ns)) {
-      reanchor(fix, m, "no accepted fix for " + std::to_string(nsToSeconds(fix.t_ns - last_accepted_fix_t_ns)) + " s",
-               &summary);
-      out->push_back(summary);
-      return;
-    }
-
-    // chi^2 gate of the fix against the IMU prediction (antenna position).
+    if (!smoother->initialized()) return m;  // an outage node failed and reset the session
+    // Screening against the IMU prediction (antenna position): absolute chi^2 gate
+    // and fix-to-fix step test (fix_screen.h).
     NavState x_pred;
     Matrix15d P_pred;
     std::shared_ptr<Preintegration> pre = preintegrate(fix.t_ns);  // reused by the node below
@@ -329,27 +351,29 @@ struct Estimator::Impl {
     H.block<3, 3>(0, kIdxP).setIdentity();
     const Eigen::Vector3d l_b_ant = smoother->leverArm();
     H.block<3, 3>(0, kIdxTheta) = -R_w_b * so3::hat(l_b_ant);
-    const Eigen::Vector3d nu = m.z_w - (x_pred.p_w_b + R_w_b * l_b_ant);
+    const Eigen::Vector3d p_ant_pred_w = x_pred.p_w_b + R_w_b * l_b_ant;
+    const Eigen::Vector3d nu = m.z_w - p_ant_pred_w;
     const Eigen::Matrix3d S = H * P_pred * H.transpose() + m.cov_w_m2;
     summary.nis = nu.dot(S.ldlt().solve(nu));
-    bool accept = true;
-    if (options.gnss_chi2_gate > 0.0 && summary.nis > options.gnss_chi2_gate && fixes_since_start >= kGateWarmupFixes) {
-      if (consecutive_gated >= options.gnss_gate_max_consecutive) {
-        // The fixes keep disagreeing with the prediction: trust them, restart the window.
-        reanchor(fix, m, std::to_string(consecutive_gated) + " fixes in a row failed the gate", &summary);
-        out->push_back(summary);
-        return;
-      }
-      accept = false;
-      ++consecutive_gated;
-      ++counters.gnss_gated;
-      summary.rejection_reason = "chi2 gate: NIS " + std::to_string(summary.nis);
+    const bool gate_on = options.gnss_chi2_gate > 0.0 && fixes_since_start >= kGateWarmupFixes;
+    const FixDecision d =
+        screen.decide(gate_on ? std::optional<double>(summary.nis) : std::nullopt,
+                      screen.stepNis(fix.t_ns, m.z_w, p_ant_pred_w, smoother->newestCovariance().block<3, 3>(kIdxV, kIdxV)),
+                      nsToSeconds(fix.t_ns - last_accepted_fix_t_ns));
+    if (d.action == FixAction::kReanchor) {
+      reanchor(fix, m, d.reason, !d.motion_verified, &summary);
+      out->push_back(summary);
+      return m;
     }
-    if (accept) consecutive_gated = 0;
+    const bool accept = d.action == FixAction::kAccept;
+    if (!accept) {
+      ++counters.gnss_gated;
+      summary.rejection_reason = d.reason;
+    }
     addNode(fix.t_ns, accept ? std::optional<GnssMeasurement>(m) : std::nullopt, true, &summary, std::move(pre));
     if (summary.reset) {
       out->push_back(summary);
-      return;
+      return m;
     }
     summary.fix_accepted = accept;
     summary.status = accept ? EstimateStatus::kFused : EstimateStatus::kPropagating;
@@ -363,6 +387,7 @@ struct Estimator::Impl {
       }
     }
     out->push_back(summary);
+    return m;
   }
 
   void process(std::vector<UpdateSummary>* out) {
@@ -495,8 +520,7 @@ void Estimator::finish() {
   Impl& m = *impl_;
   if (m.smoother && m.smoother->initialized()) {
     m.finished_at = current();
-    m.smoother->finish();
-    m.collectOutputs();
+    m.releaseWindow();
   }
 }
 

@@ -164,6 +164,9 @@ TEST(ChainSolver, EstimatorGivesTheSameTrajectoryAsWithCeres) {
     o.R_v_b = d.R_v_b;
     o.l_b_ant_m = so.l_b_ant;
     o.gnss_cov_scale = 1.0;
+    // White simulated fix noise: ~2 sigma per axis and step (estimator_sim_test.cc).
+    o.gnss_step_sigma_h_m = 2.0 * so.gnss_sigma_h_m;
+    o.gnss_step_sigma_u_m = 2.0 * so.gnss_sigma_v_m;
     o.chain_solver = chain;
     o.max_solve_time_s = 10.0;  // no wall-time cut: compare converged solutions
     o.solver_function_tolerance = 1e-10;

@@ -46,6 +46,9 @@ EstimatorOptions allChanged() {
   o.gnss_loss_scale = 2.0;
   o.gnss_chi2_gate = -1.0;
   o.gnss_gate_max_consecutive = 7;
+  o.gnss_step_gate = 9.0;
+  o.gnss_step_sigma_h_m = 0.7;
+  o.gnss_step_sigma_u_m = 1.3;
   o.gnss_velocity = true;
   o.gnss_velocity_cov_scale = 3.0;
   o.zupt = false;

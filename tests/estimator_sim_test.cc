@@ -25,6 +25,11 @@ EstimatorOptions matchedOptions(const sim::SimData& d) {
   o.l_b_ant_m = d.options.l_b_ant;
   o.R_v_b = d.R_v_b;
   o.gnss_cov_scale = 1.0;    // the simulator reports its true sigmas
+  // Its fix noise is white: a fix-to-fix step carries both fixes' noise, and the
+  // predicted step leans on the previous fix through the velocity, ~2 sigma per axis
+  // (a real receiver's solution changes far more slowly; fix_screen.h).
+  o.gnss_step_sigma_h_m = 2.0 * d.options.gnss_sigma_h_m;
+  o.gnss_step_sigma_u_m = 2.0 * d.options.gnss_sigma_v_m;
   o.nhc = false;             // the simulated body slips freely? keep the model exact
   o.zupt = true;
   return o;
@@ -157,7 +162,8 @@ TEST(EstimatorSim, OutliersAreGated) {
   ASSERT_GT(injected, 3);
   EstimatorOptions o = matchedOptions(d);
   SimRun gated = runSim(d, o);
-  o.gnss_chi2_gate = 0.0;
+  o.gnss_chi2_gate = 0.0;  // plain: no screening at all
+  o.gnss_step_gate = 0.0;
   o.gnss_loss = RobustLoss::kNone;
   SimRun plain = runSim(d, o);
   EXPECT_GE(gated.counters.gnss_gated, injected * 8 / 10);
@@ -222,6 +228,50 @@ TEST(EstimatorSim, OutagePropagatesThenStops) {
   EXPECT_LT(nees_sum / nees_n, 3.0 * 3.0);  // mean 3-dof NEES well below 3x its expectation
   EXPECT_GE(no_solution, 18);
   EXPECT_GT(fused_after, 30);
+}
+
+// A receiver whose own filter coasts away (the M8T pattern): from 40 s to 52 s the
+// fixes drift east at 6 m/s (72 m), each step inside the absolute gate, then snap back
+// (12 s: longer, and this IMU alone can no longer tell a 6 m/s drift from its own). The
+// step test rejects the ramp and the estimate stays on the IMU; without it the
+// smoother follows the drift (and re-anchors onto it).
+TEST(EstimatorSim, DriftingReceiverIsRejectedByTheStepTest) {
+  sim::SimOptions so = urbanDrive(21, 100.0);
+  // Receiver solutions are smooth (their own filter): a white 1 m noise is no model of
+  // fix-to-fix changes; 0.3 m keeps the steps inside gnss_step_sigma_h_m.
+  so.gnss_sigma_h_m = 0.3;
+  so.gnss_sigma_v_m = 0.6;
+  sim::SimData d = sim::simulate(so);
+  const TimeNs t0 = d.imu.front().t_ns;
+  const TimeNs t_a = t0 + 40 * kNsPerS, t_b = t0 + 52 * kNsPerS;
+  int drifted = 0;
+  for (GnssFix& f : d.gnss) {
+    if (f.t_ns < t_a || f.t_ns >= t_b) continue;
+    Eigen::Vector3d p = d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
+    p.x() += 6.0 * nsToSeconds(f.t_ns - t_a);
+    d.frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
+    ++drifted;
+  }
+  ASSERT_GE(drifted, 12);
+  auto maxError = [&](const SimRun& r) {
+    double m = 0.0;
+    for (const Estimate& e : r.fused) {
+      if (e.t_ns >= t_a) m = std::max(m, (posInSim(d, e) - d.truthAt(e.t_ns).p_w_b).norm());
+    }
+    return m;
+  };
+  EstimatorOptions o = matchedOptions(d);
+  o.gnss_step_gate = 16.27;
+  o.gnss_step_sigma_h_m = 1.0;
+  o.gnss_step_sigma_u_m = 2.0;
+  const SimRun screened = runSim(d, o);
+  o.gnss_step_gate = 0.0;
+  const SimRun plain = runSim(d, o);
+  EXPECT_GE(screened.counters.gnss_gated, drifted * 8 / 10);
+  EXPECT_LT(maxError(screened), 8.0);
+  EXPECT_GT(maxError(plain), 3.0 * maxError(screened));
+  // Clean fixes are not what the step test throws away.
+  EXPECT_LE(screened.counters.gnss_gated, drifted + 5);
 }
 
 }  // namespace

@@ -144,6 +144,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
     for (std::size_t k = 0; k < finals.size(); ++k) {
       const Estimate& e = finals[k];
       if (e.status == EstimateStatus::kFused) last_fused = e.t_ns;
+      if (e.status == EstimateStatus::kNoSolution) continue;  // unbridged IMU extrapolation
       if (e.status == EstimateStatus::kFused || e.t_ns - last_fused <= cap_ns || next_fused[k] - e.t_ns <= cap_ns) {
         res.outputs.push_back(e);
       }
