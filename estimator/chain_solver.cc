@@ -1,11 +1,12 @@
 #include "estimator/chain_solver.h"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 
+#include "estimator/block_tridiagonal.h"
 #include "estimator/factors/pose_manifold.h"
 #include "estimator/state_layout.h"
 
@@ -14,44 +15,73 @@ namespace rtfgo {
 namespace {
 
 constexpr int kN = kStateTangentSize;  // 15 per node
-using Mat15 = Eigen::Matrix<double, kN, kN>;
-using Vec15 = Eigen::Matrix<double, kN, 1>;
-using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Mat15 = BlockTridiagonalSolver::Block;
+using Vec15 = BlockTridiagonalSolver::Vector;
 
-// Column offset of a block inside its node's 15-dim tangent.
-int tangentOffset(BlockKind kind) { return kind == BlockKind::kPose ? 0 : kPoseTangentSize; }
+// A factor's tangent Jacobian as a grid of 3x3 sub-blocks: rows in groups of 3
+// (the last one zero-padded), columns [δp δθ δv δb_a δb_g] of its first node
+// (q = 0..4) then of its second (q = 5..9).
+constexpr int kMaxRows = 33;
+constexpr int kMaxRowBlocks = kMaxRows / 3;
+constexpr int kColBlocks = 2 * kN / 3;
 
-struct Window {
-  const std::vector<double*>& poses;
-  const std::vector<double*>& sbs;
-  double* data(const ChainBlock& b) const { return b.kind == BlockKind::kPose ? poses[b.node] : sbs[b.node]; }
-};
+// Step extrapolation (ChainSolver::Workspace::extrapolate): tried when an
+// undamped step gained more than kExtrapolateRatio times the model's
+// prediction, at most kMaxExtrapolation times the step.
+constexpr double kExtrapolateRatio = 1.2;
+constexpr double kMaxExtrapolation = 4.0;
 
-struct Normal {
-  std::vector<Mat15> D;  // diagonal blocks of JᵀJ
+// First 3-column block of a parameter block inside its node's tangent.
+int firstColBlock(BlockKind kind) { return kind == BlockKind::kPose ? kIdxP / 3 : kIdxV / 3; }
+
+}  // namespace
+
+struct ChainSolver::Workspace {
+  std::vector<Mat15> D;  // diagonal blocks of H
   std::vector<Mat15> U;  // U[i]: rows of node i, columns of node i+1
-  std::vector<Vec15> g;  // Jᵀr
-};
-
-// ½ Σ ρ(|r|²) at the current blocks; with `normal`, also the IRLS-weighted
-// normal equations. False if a cost function fails or gives non-finite values.
-bool evaluate(const Window& w, const std::vector<ChainFactor>& factors, double* cost, Normal* normal) {
-  const int n = static_cast<int>(w.poses.size());
-  if (normal != nullptr) {
-    normal->D.assign(n, Mat15::Zero());
-    normal->U.assign(std::max(n - 1, 0), Mat15::Zero());
-    normal->g.assign(n, Vec15::Zero());
-  }
-  *cost = 0.0;
-  // Work space reused across factors (no allocation per factor once grown).
+  std::vector<Vec15> g;  // gradient
+  std::vector<Vec15> delta;
+  BlockTridiagonalSolver linear;  // (H + λ diag(H)) δ = −g
+  std::vector<Eigen::Matrix<double, kPoseSize, 1>> pose_save;
+  std::vector<Eigen::Matrix<double, kSpeedBiasSize, 1>> sb_save;
+  // One factor's evaluation.
   std::vector<const double*> params;
   std::vector<double*> jac_ptrs;
   std::vector<double> jac_buf, r;
-  // Per-block tangent Jacobians: at most kMaxRows x 9, fixed capacity, so the
-  // products below stay small and inline.
-  constexpr int kMaxRows = 32;
-  using BlockJac = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kMaxRows, kSpeedBiasSize>;
-  using BlockHess = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor, kSpeedBiasSize, kSpeedBiasSize>;
+  Eigen::Matrix3d J[kMaxRowBlocks][kColBlocks];
+  bool nz[kMaxRowBlocks][kColBlocks];
+  Eigen::Vector3d rb[kMaxRowBlocks];
+
+  void resize(int n) {
+    D.resize(n);
+    U.resize(std::max(n - 1, 0));
+    g.resize(n);
+    delta.resize(n);
+    pose_save.resize(n);
+    sb_save.resize(n);
+  }
+  bool evaluate(const std::vector<double*>& poses, const std::vector<double*>& sbs,
+                const std::vector<ChainFactor>& factors, double* cost, bool with_normal);
+  bool addFactor(const ChainFactor& f, int lo, int m, const double rho[3]);
+  // x ← x_save ⊕ α δ.
+  void place(const std::vector<double*>& poses, const std::vector<double*>& sbs, double alpha) const;
+  double extrapolate(const std::vector<double*>& poses, const std::vector<double*>& sbs,
+                     const std::vector<ChainFactor>& factors, double cost0, double cost1, double predicted);
+};
+
+// ½ Σ ρ(|r|²) at the current blocks; with_normal: also the normal equations
+// (D, U, g). False if a cost function fails or gives non-finite values.
+bool ChainSolver::Workspace::evaluate(const std::vector<double*>& poses, const std::vector<double*>& sbs,
+                                      const std::vector<ChainFactor>& factors, double* cost, bool with_normal) {
+  const int n = static_cast<int>(poses.size());
+  if (with_normal) {
+    for (int i = 0; i < n; ++i) {
+      D[i].setZero();
+      g[i].setZero();
+      if (i + 1 < n) U[i].setZero();
+    }
+  }
+  *cost = 0.0;
   for (const ChainFactor& f : factors) {
     const int m = f.cost->num_residuals();
     if (m > kMaxRows) return false;
@@ -62,85 +92,140 @@ bool evaluate(const Window& w, const std::vector<ChainFactor>& factors, double* 
     for (std::size_t k = 0; k < f.blocks.size(); ++k) need += static_cast<std::size_t>(m * sizes[k]);
     if (jac_buf.size() < need) jac_buf.resize(need);
     std::size_t off = 0;
+    int lo = n;
     for (std::size_t k = 0; k < f.blocks.size(); ++k) {
-      params.push_back(w.data(f.blocks[k]));
+      const ChainBlock& b = f.blocks[k];
+      params.push_back(b.kind == BlockKind::kPose ? poses[b.node] : sbs[b.node]);
       jac_ptrs.push_back(jac_buf.data() + off);
       off += static_cast<std::size_t>(m * sizes[k]);
+      lo = std::min(lo, b.node);
     }
     if (r.size() < static_cast<std::size_t>(m)) r.resize(m);
-    if (!f.cost->Evaluate(params.data(), r.data(), normal != nullptr ? jac_ptrs.data() : nullptr)) return false;
+    if (!f.cost->Evaluate(params.data(), r.data(), with_normal ? jac_ptrs.data() : nullptr)) return false;
     const Eigen::Map<const Eigen::VectorXd> rv(r.data(), m);
     if (!rv.allFinite()) return false;
     const double s = rv.squaredNorm();
     double rho[3] = {s, 1.0, 0.0};
     if (f.loss != nullptr) f.loss->Evaluate(s, rho);
     *cost += 0.5 * rho[0];
-    if (normal == nullptr) continue;
-    // IRLS: scale r and J by √ρ'(s).
-    const double sw = std::sqrt(std::max(rho[1], 0.0));
-    if (sw == 0.0) continue;
-    // Scatter JᵀJ and Jᵀr block pair by block pair (only the non-zero parts:
-    // a GNSS factor is 3x6, an IMU factor 9x(6+9+6+9)).
-    for (std::size_t k = 0; k < f.blocks.size(); ++k) {
-      const ChainBlock& bk = f.blocks[k];
-      const int tk = tangentSize(bk.kind), ok = tangentOffset(bk.kind);
-      const Eigen::Map<const RowMajorMatrix> Jk_full(jac_ptrs[k], m, sizes[k]);
-      const BlockJac Jk = sw * Jk_full.leftCols(tk);
-      if (!Jk.allFinite()) return false;
-      normal->g[bk.node].segment(ok, tk).noalias() += Jk.transpose() * (sw * rv);
-      for (std::size_t l = k; l < f.blocks.size(); ++l) {
-        const ChainBlock& bl = f.blocks[l];
-        const int tl = tangentSize(bl.kind), ol = tangentOffset(bl.kind);
-        const Eigen::Map<const RowMajorMatrix> Jl_full(jac_ptrs[l], m, sizes[l]);
-        const BlockJac Jl = sw * Jl_full.leftCols(tl);
-        const BlockHess Hkl = Jk.transpose().lazyProduct(Jl);
-        if (bk.node == bl.node) {
-          normal->D[bk.node].block(ok, ol, tk, tl) += Hkl;
-          if (k != l) normal->D[bk.node].block(ol, ok, tl, tk) += Hkl.transpose();
-        } else if (bk.node < bl.node) {
-          normal->U[bk.node].block(ok, ol, tk, tl) += Hkl;
-        } else {
-          normal->U[bl.node].block(ol, ok, tl, tk) += Hkl.transpose();
-        }
-      }
-    }
+    if (with_normal && rho[1] > 0.0 && !addFactor(f, lo, m, rho)) return false;
   }
   return std::isfinite(*cost);
 }
 
-// Solves (JᵀJ + λ diag(JᵀJ)) δ = −g by the block Thomas recursion. False if a
-// pivot block is not positive definite.
-bool solveTridiagonal(const Normal& ne, double lambda, std::vector<Vec15>* delta) {
-  const int n = static_cast<int>(ne.D.size());
-  std::vector<Eigen::LLT<Mat15>> S(n);
-  std::vector<Vec15> y(n);
-  for (int i = 0; i < n; ++i) {
-    Mat15 Si = ne.D[i];
-    Si.diagonal() += lambda * ne.D[i].diagonal().cwiseMax(1e-12);
-    Vec15 yi = -ne.g[i];
-    if (i > 0) {
-      const Mat15 X = S[i - 1].solve(ne.U[i - 1]);  // S_{i−1}⁻¹ U_{i−1}
-      Si.noalias() -= ne.U[i - 1].transpose() * X;
-      yi.noalias() -= X.transpose() * y[i - 1];
-    }
-    S[i].compute(Si);
-    if (S[i].info() != Eigen::Success) return false;
-    y[i] = yi;
+// Adds one evaluated factor (r, J in r / jac_ptrs) to D, U, g with its IRLS
+// weight ρ' > 0 (header): g += ρ' Jᵀ r, H += J̃ᵀ J̃ with J̃ = √ρ' J.
+bool ChainSolver::Workspace::addFactor(const ChainFactor& f, int lo, int m, const double rho[3]) {
+  const auto& sizes = f.cost->parameter_block_sizes();
+  const int nrb = (m + 2) / 3;
+  for (int a = 0; a < nrb; ++a) {
+    std::fill(nz[a], nz[a] + kColBlocks, false);
+    rb[a].setZero();
+    for (int i = 0; i < 3 && 3 * a + i < m; ++i) rb[a][i] = r[3 * a + i];
   }
-  delta->assign(n, Vec15::Zero());
-  for (int i = n - 1; i >= 0; --i) {
-    Vec15 rhs = y[i];
-    if (i + 1 < n) rhs.noalias() -= ne.U[i] * (*delta)[i + 1];
-    (*delta)[i] = S[i].solve(rhs);
-    if (!(*delta)[i].allFinite()) return false;
+  // Scatter the ambient row-major Jacobians into the 3x3 grid (tangent columns only).
+  bool touched[kColBlocks] = {};
+  for (std::size_t k = 0; k < f.blocks.size(); ++k) {
+    const ChainBlock& b = f.blocks[k];
+    const int stride = sizes[k];
+    const int q0 = 5 * (b.node - lo) + firstColBlock(b.kind);
+    const int nq = tangentSize(b.kind) / 3;
+    for (int c = 0; c < nq; ++c) {
+      const int q = q0 + c;
+      assert(!touched[q] && "a factor lists one block twice");
+      touched[q] = true;
+      for (int a = 0; a < nrb; ++a) {
+        Eigen::Matrix3d& Jq = J[a][q];
+        Jq.setZero();
+        for (int i = 0; i < 3 && 3 * a + i < m; ++i) {
+          const double* row = jac_ptrs[k] + static_cast<std::ptrdiff_t>(3 * a + i) * stride + 3 * c;
+          Jq(i, 0) = row[0];
+          Jq(i, 1) = row[1];
+          Jq(i, 2) = row[2];
+        }
+        if (!Jq.allFinite()) return false;
+        nz[a][q] = !Jq.isZero(0.0);
+      }
+    }
+  }
+  // Gradient ρ' Jᵀ r.
+  for (int q = 0; q < kColBlocks; ++q) {
+    if (!touched[q]) continue;
+    Eigen::Vector3d gq = Eigen::Vector3d::Zero();
+    for (int a = 0; a < nrb; ++a) {
+      if (nz[a][q]) gq.noalias() += J[a][q].transpose() * rb[a];
+    }
+    g[lo + q / 5].segment<3>(3 * (q % 5)) += rho[1] * gq;
+  }
+  const double sw = std::sqrt(rho[1]);
+  for (int a = 0; a < nrb; ++a) {
+    for (int q = 0; q < kColBlocks; ++q) {
+      if (nz[a][q]) J[a][q] *= sw;
+    }
+  }
+  // H += J̃ᵀ J̃ by non-zero 3x3 block pairs (q ≤ p: first node before second).
+  for (int a = 0; a < nrb; ++a) {
+    for (int q = 0; q < kColBlocks; ++q) {
+      if (!nz[a][q]) continue;
+      const int nq = lo + q / 5, cq = 3 * (q % 5);
+      for (int p = q; p < kColBlocks; ++p) {
+        if (!nz[a][p]) continue;
+        const int np = lo + p / 5, cp = 3 * (p % 5);
+        const Eigen::Matrix3d Hqp = J[a][q].transpose() * J[a][p];
+        if (nq == np) {
+          D[nq].block<3, 3>(cq, cp) += Hqp;
+          if (p != q) D[nq].block<3, 3>(cp, cq) += Hqp.transpose();
+        } else {
+          U[nq].block<3, 3>(cq, cp) += Hqp;
+        }
+      }
+    }
   }
   return true;
 }
 
-}  // namespace
+void ChainSolver::Workspace::place(const std::vector<double*>& poses, const std::vector<double*>& sbs,
+                                   double alpha) const {
+  const PoseManifold manifold;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const Vec15 d = alpha * delta[i];
+    double plus[kPoseSize];
+    manifold.Plus(pose_save[i].data(), d.data(), plus);
+    std::copy(plus, plus + kPoseSize, poses[i]);
+    Eigen::Map<Eigen::Matrix<double, kSpeedBiasSize, 1>> sb_i(sbs[i]);
+    sb_i = sb_save[i] + d.tail<kSpeedBiasSize>();
+  }
+}
 
-ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
-                              const std::vector<ChainFactor>& factors, const ChainSolverOptions& options) {
+// The accepted undamped step x ⊕ δ gained more than the model predicted: the
+// IRLS weights over-state the curvature of factors on the linear arm of a
+// robust loss (ρ'' < 0 is dropped, as in Ceres' corrector), so the step is
+// short and LM converges only linearly (UrbanNav, 30 s lag: up to 8
+// iterations). Fit the cost along the step by the parabola through f(0),
+// f'(0) = gᵀδ = −2p (p = predicted = −½ gᵀδ) and f(1):
+//   f(α) ≈ f(0) − 2pα + cα²,  c = f(1) − f(0) + 2p,  minimum at α* = p / c,
+// try α* (kMaxExtrapolation if c <= 0 or beyond) with one cost-only
+// evaluation, and keep it if it is lower (a line search along the LM step
+// with the same stationary points; Nocedal & Wright 2006, "Numerical
+// Optimization", §3.5 quadratic interpolation). Returns the cost kept.
+double ChainSolver::Workspace::extrapolate(const std::vector<double*>& poses, const std::vector<double*>& sbs,
+                                           const std::vector<ChainFactor>& factors, double cost0, double cost1,
+                                           double predicted) {
+  const double c = cost1 - cost0 + 2.0 * predicted;
+  const double alpha = c > 0.0 ? std::min(kMaxExtrapolation, predicted / c) : kMaxExtrapolation;
+  if (!(alpha > 1.0)) return cost1;
+  place(poses, sbs, alpha);
+  double cost_alpha = 0.0;
+  if (evaluate(poses, sbs, factors, &cost_alpha, false) && cost_alpha < cost1) return cost_alpha;
+  place(poses, sbs, 1.0);
+  return cost1;
+}
+
+ChainSolver::ChainSolver() : ws_(std::make_unique<Workspace>()) {}
+ChainSolver::~ChainSolver() = default;
+
+ChainSolverSummary ChainSolver::solve(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
+                                      const std::vector<ChainFactor>& factors, const ChainSolverOptions& options) {
   ChainSolverSummary sum;
   const auto t0 = std::chrono::steady_clock::now();
   const int n = static_cast<int>(poses.size());
@@ -156,34 +241,32 @@ ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vect
       return sum;
     }
   }
-  const Window w{poses, speed_biases};
-  Normal ne;
+  Workspace& ws = *ws_;
+  ws.resize(n);
   double cost = 0.0;
-  if (n == 0 || !evaluate(w, factors, &cost, &ne)) {
+  if (n == 0 || !ws.evaluate(poses, speed_biases, factors, &cost, true)) {
     sum.termination = "FAILURE";
     return sum;
   }
   sum.initial_cost = sum.final_cost = cost;
   sum.usable = true;
   sum.termination = "NO_CONVERGENCE";
-  // Trial copies of the ambient blocks.
-  std::vector<Eigen::Matrix<double, kPoseSize, 1>> pose_save(n);
-  std::vector<Eigen::Matrix<double, kSpeedBiasSize, 1>> sb_save(n);
   const PoseManifold manifold;
   double lambda = options.initial_lambda;
-  std::vector<Vec15> delta;
+  double prev_decrease = 0.0;  // gain of the previous accepted step
+  const std::vector<Vec15>& delta = ws.delta;
   while (sum.iterations < options.max_iterations) {
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > options.max_time_s) break;
     ++sum.iterations;
-    if (!solveTridiagonal(ne, lambda, &delta)) {
+    if (!ws.linear.solve(ws.D, ws.U, ws.g, lambda, &ws.delta)) {
       lambda = std::max(lambda * 10.0, 1e-6);
       continue;
     }
-    // The model's decrease of the step, −gᵀδ − ½ δᵀ(JᵀJ)δ ≈ −½ gᵀδ for a
+    // The model's decrease of the step, −gᵀδ − ½ δᵀHδ ≈ −½ gᵀδ for a
     // Gauss-Newton step: when even that is below the function tolerance the
     // window has converged (saves evaluating a step that cannot matter).
     double predicted = 0.0;
-    for (int i = 0; i < n; ++i) predicted -= 0.5 * ne.g[i].dot(delta[i]);
+    for (int i = 0; i < n; ++i) predicted -= 0.5 * ws.g[i].dot(delta[i]);
     if (predicted <= options.function_tolerance * std::max(cost, 1e-12)) {
       sum.termination = "CONVERGENCE";
       break;
@@ -200,8 +283,8 @@ ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vect
       break;
     }
     for (int i = 0; i < n; ++i) {
-      pose_save[i] = Eigen::Map<const Eigen::Matrix<double, kPoseSize, 1>>(poses[i]);
-      sb_save[i] = Eigen::Map<const Eigen::Matrix<double, kSpeedBiasSize, 1>>(speed_biases[i]);
+      ws.pose_save[i] = Eigen::Map<const Eigen::Matrix<double, kPoseSize, 1>>(poses[i]);
+      ws.sb_save[i] = Eigen::Map<const Eigen::Matrix<double, kSpeedBiasSize, 1>>(speed_biases[i]);
       double plus[kPoseSize];
       manifold.Plus(poses[i], delta[i].data(), plus);
       std::copy(plus, plus + kPoseSize, poses[i]);
@@ -210,37 +293,51 @@ ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vect
     }
     // Cost only first: a rejected step, or the last one, needs no Jacobians.
     double new_cost = 0.0;
-    if (evaluate(w, factors, &new_cost, nullptr) && new_cost <= cost) {
-      const double decrease = cost - new_cost;
+    if (ws.evaluate(poses, speed_biases, factors, &new_cost, false) && new_cost <= cost) {
       const double lambda_used = lambda;
+      // Relative model error of the (undamped) step, before any extrapolation.
+      const double eps = std::abs((cost - new_cost) - predicted) / std::max(predicted, 1e-300);
+      if (lambda_used <= 1e-6 && cost - new_cost > kExtrapolateRatio * predicted) {
+        new_cost = ws.extrapolate(poses, speed_biases, factors, cost, new_cost, predicted);
+      }
+      const double decrease = cost - new_cost;
       cost = new_cost;
       lambda = std::max(lambda / 10.0, 1e-12);
-      // Converged when the step changed little, or when an (undamped)
-      // Gauss-Newton step did nearly what the quadratic model predicted: with
-      // a relative model error ε the next step would gain about ε² times this
-      // one (quadratic convergence), so stop if even that is below tolerance.
+      // Converged when the step changed little, or when the next step is
+      // expected to gain less than the tolerance: after an (undamped) Gauss-
+      // Newton step with relative model error ε the next one gains about ε²
+      // times this one (quadratic convergence), unless the gains so far shrink
+      // more slowly (linear convergence: IRLS weights, residuals nonlinear
+      // beyond the Gauss-Newton model), then by their observed ratio.
       const double tol_cost = options.function_tolerance * std::max(cost, 1e-12);
-      const double eps = std::abs(decrease - predicted) / std::max(predicted, 1e-300);
+      const double rate = prev_decrease > 0.0 ? decrease / prev_decrease : 0.0;
+      prev_decrease = decrease;
       const bool small = decrease <= tol_cost;
-      const bool model_exact = lambda_used <= 1e-6 && eps * eps * decrease <= tol_cost;
-      if (small || model_exact) {
+      const bool next_small = lambda_used <= 1e-6 && std::max(eps * eps, rate) * decrease <= tol_cost;
+      if (small || next_small) {
         sum.termination = "CONVERGENCE";
         break;
       }
       if (sum.iterations >= options.max_iterations) break;
       double c = 0.0;
-      if (!evaluate(w, factors, &c, &ne)) break;  // keep the (valid, better) point
+      if (!ws.evaluate(poses, speed_biases, factors, &c, true)) break;  // keep the (valid, better) point
     } else {
       // Reject the step: restore and damp harder.
       for (int i = 0; i < n; ++i) {
-        std::copy(pose_save[i].data(), pose_save[i].data() + kPoseSize, poses[i]);
-        std::copy(sb_save[i].data(), sb_save[i].data() + kSpeedBiasSize, speed_biases[i]);
+        std::copy(ws.pose_save[i].data(), ws.pose_save[i].data() + kPoseSize, poses[i]);
+        std::copy(ws.sb_save[i].data(), ws.sb_save[i].data() + kSpeedBiasSize, speed_biases[i]);
       }
       lambda = std::max(lambda * 10.0, 1e-6);
     }
   }
   sum.final_cost = cost;
   return sum;
+}
+
+ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
+                              const std::vector<ChainFactor>& factors, const ChainSolverOptions& options) {
+  ChainSolver solver;
+  return solver.solve(poses, speed_biases, factors, options);
 }
 
 }  // namespace rtfgo

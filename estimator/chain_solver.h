@@ -3,19 +3,25 @@
 // nodes (IMU, bias random walk, unary GNSS/ZUPT/NHC, priors on the oldest
 // node). The Gauss-Newton normal equations are then block tridiagonal with
 // 15x15 blocks (node tangent [δp δθ δv δb_a δb_g], state_layout.h), solved in
-// O(n) by block Cholesky (the Thomas recursion):
-//   S_0 = D_0,  S_i = D_i − U_{i−1}ᵀ S_{i−1}⁻¹ U_{i−1},
-//   y_i = −g_i − U_{i−1}ᵀ S_{i−1}⁻¹ y_{i−1},   δ_n = S_n⁻¹ y_n,
-//   δ_i = S_i⁻¹ (y_i − U_i δ_{i+1}),
-// with D_i, U_i the diagonal / super-diagonal blocks of JᵀJ (+ λ diag(JᵀJ)).
+// O(n) by block Cholesky (block_tridiagonal.h).
 //
 // It evaluates the same ceres::CostFunction / LossFunction objects the
 // ceres::Problem holds (analytic Jacobians, pose Jacobians "lifted": the
 // tangent Jacobian is the first 6 of 7 columns, state_layout.h), so the cost
 // is Ceres' ½ Σ ρ(|r|²). A robust loss enters by iteratively reweighted least
 // squares: r and J of a factor are scaled by √ρ'(|r|²) (Triggs' first-order
-// correction without its curvature term); the fixed point is the same
-// stationary point. Steps go through PoseManifold::Plus (right perturbation).
+// correction without its curvature term, which is what Ceres' corrector does
+// for ρ'' <= 0); the fixed point is the same stationary point. Steps go
+// through PoseManifold::Plus (right perturbation). IRLS over-states the
+// curvature of a factor on the linear arm of the loss, so an undamped step that
+// gains clearly more than its model predicted is extrapolated along its
+// direction by a one-evaluation parabolic line search (chain_solver.cc): on
+// UrbanNav at a 30 s lag the worst updates take 4 iterations instead of 8.
+//
+// The normal equations are assembled from 3x3 sub-blocks ([δp δθ δv δb_a δb_g]
+// are 3-vectors), skipping the structural zeros of the factor Jacobians (an
+// IMU factor has 21 non-zero 3x3 blocks of 30), into buffers kept across
+// solves (ChainSolver).
 //
 // Why not ceres::Solve: on a 10-node window Ceres spends ~0.5 ms per Solve,
 // mostly in per-call preprocessing (program reduction, ordering, symbolic
@@ -28,6 +34,7 @@
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -51,7 +58,7 @@ struct ChainSolverOptions {
   double function_tolerance = 1e-6;   // stop when |Δcost| / cost falls below this, 1
   double parameter_tolerance = 1e-8;  // stop when |δ| <= tol (|x| + tol) (Ceres' default), 1
   double max_time_s = 0.05;           // wall-time cap, s
-  double initial_lambda = 1e-8;       // LM damping relative to diag(JᵀJ), 1 (≈ Gauss-Newton)
+  double initial_lambda = 1e-8;       // LM damping relative to diag(H), 1 (≈ Gauss-Newton)
 };
 
 struct ChainSolverSummary {
@@ -61,9 +68,28 @@ struct ChainSolverSummary {
   bool usable = false;                // the blocks hold a valid (not worse) solution
 };
 
-// Optimizes the window in place: poses[i] (ambient 7) and speed_biases[i]
-// (ambient 9) of node i. Returns usable = false (blocks untouched) when a
-// factor is not a chain factor or the first evaluation fails.
+// A solver with its work space (normal equations, factors, trial copies,
+// factor-evaluation buffers) kept across solves: once grown to the window
+// size a solve allocates nothing. Not thread-safe; one per smoother.
+class ChainSolver {
+ public:
+  ChainSolver();
+  ~ChainSolver();
+  ChainSolver(const ChainSolver&) = delete;
+  ChainSolver& operator=(const ChainSolver&) = delete;
+
+  // Optimizes the window in place: poses[i] (ambient 7) and speed_biases[i]
+  // (ambient 9) of node i. Returns usable = false (blocks untouched) when a
+  // factor is not a chain factor or the first evaluation fails.
+  ChainSolverSummary solve(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
+                           const std::vector<ChainFactor>& factors, const ChainSolverOptions& options);
+
+ private:
+  struct Workspace;
+  std::unique_ptr<Workspace> ws_;
+};
+
+// One-shot solve (a temporary ChainSolver).
 ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
                               const std::vector<ChainFactor>& factors, const ChainSolverOptions& options);
 

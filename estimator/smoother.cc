@@ -23,6 +23,7 @@ struct FixedLagSmoother::Node {
   bool is_gnss_epoch = false;
   bool has_fix = false;  // an accepted GNSS position factor is attached
   int gnss_seq = 0;  // GNSS epochs up to and including this node
+  int slot = -1;     // index in the window (0 = oldest), refreshed before each chain solve
   double pose[kPoseSize];
   double sb[kSpeedBiasSize];
   double lever[kLeverArmSize];  // the lever-arm node only (kLeverArmStateId)
@@ -94,7 +95,7 @@ Matrix15d symmetrize(const Matrix15d& P) { return 0.5 * (P + P.transpose()); }
 }  // namespace
 
 FixedLagSmoother::FixedLagSmoother(const EstimatorOptions& options, const Eigen::Vector3d& g_w)
-    : options_(options), g_w_(g_w), lever_estimate_(options.l_b_ant_m) {
+    : options_(options), g_w_(g_w), lever_estimate_(options.l_b_ant_m), chain_solver_(std::make_unique<ChainSolver>()) {
   problem_options_.enable_fast_removal = true;
   problem_options_.manifold_ownership = ceres::TAKE_OWNERSHIP;
   clear();
@@ -318,29 +319,30 @@ bool FixedLagSmoother::solve(UpdateSummary* summary) {
   if (options_.chain_solver && !lever_) {
     // The window is a chain (chain_solver.h): solve it directly; Ceres below
     // is the fallback (and the solver when the lever-arm block is estimated).
-    std::vector<double*> poses, sbs;
-    for (auto& n : nodes_) {
-      poses.push_back(n->pose);
-      sbs.push_back(n->sb);
+    chain_poses_.clear();
+    chain_sbs_.clear();
+    for (std::size_t i = 0; i < nodes_.size(); ++i) {
+      nodes_[i]->slot = static_cast<int>(i);
+      chain_poses_.push_back(nodes_[i]->pose);
+      chain_sbs_.push_back(nodes_[i]->sb);
     }
-    auto index = [this](const Node* n) {
-      for (std::size_t i = 0; i < nodes_.size(); ++i) {
-        if (nodes_[i].get() == n) return static_cast<int>(i);
+    // Reuse the ChainFactor entries (and their block vectors' capacity).
+    chain_factors_.resize(factors_.size());
+    for (std::size_t f = 0; f < factors_.size(); ++f) {
+      const FactorRecord& rec = *factors_[f];
+      ChainFactor& cf = chain_factors_[f];
+      cf.cost = rec.cost;
+      cf.loss = rec.loss;
+      cf.blocks.resize(rec.blocks.size());
+      for (std::size_t b = 0; b < rec.blocks.size(); ++b) {
+        cf.blocks[b] = ChainBlock{rec.blocks[b].first->slot, rec.blocks[b].second};
       }
-      return -1;
-    };
-    std::vector<ChainFactor> chain;
-    chain.reserve(factors_.size());
-    for (const auto& rec : factors_) {
-      ChainFactor f{rec->cost, rec->loss, {}};
-      for (const auto& b : rec->blocks) f.blocks.push_back(ChainBlock{index(b.first), b.second});
-      chain.push_back(std::move(f));
     }
     ChainSolverOptions co;
     co.max_iterations = options_.max_iterations;
     co.function_tolerance = options_.solver_function_tolerance;
     co.max_time_s = options_.max_solve_time_s;
-    const ChainSolverSummary cs = solveChain(poses, sbs, chain, co);
+    const ChainSolverSummary cs = chain_solver_->solve(chain_poses_, chain_sbs_, chain_factors_, co);
     if (cs.usable) {
       summary->iterations = cs.iterations;
       summary->initial_cost = cs.initial_cost;

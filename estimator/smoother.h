@@ -20,6 +20,7 @@
 #include <optional>
 #include <vector>
 
+#include "estimator/chain_solver.h"
 #include "estimator/factors/linear_prior_factor.h"
 #include "estimator/math/nav_state.h"
 #include "estimator/preintegration.h"
@@ -123,6 +124,10 @@ class FixedLagSmoother {
   std::int64_t next_id_ = 0;
   int gnss_epochs_ = 0;  // GNSS epochs seen since initialize()
   std::vector<NodeOutput> smoothed_out_, final_out_;
+  // Chain solver and its factor list, kept across updates (no allocation per solve).
+  std::unique_ptr<ChainSolver> chain_solver_;
+  std::vector<ChainFactor> chain_factors_;
+  std::vector<double*> chain_poses_, chain_sbs_;
 };
 
 }  // namespace rtfgo

@@ -164,9 +164,7 @@ TEST(ChainSolver, EstimatorGivesTheSameTrajectoryAsWithCeres) {
     o.R_v_b = d.R_v_b;
     o.l_b_ant_m = so.l_b_ant;
     o.gnss_cov_scale = 1.0;
-    // White simulated fix noise: ~2 sigma per axis and step (estimator_sim_test.cc).
-    o.gnss_step_sigma_h_m = 2.0 * so.gnss_sigma_h_m;
-    o.gnss_step_sigma_u_m = 2.0 * so.gnss_sigma_v_m;
+    sim::matchStepTestToWhiteFixes(so, &o);
     o.chain_solver = chain;
     o.max_solve_time_s = 10.0;  // no wall-time cut: compare converged solutions
     o.solver_function_tolerance = 1e-10;
@@ -189,6 +187,37 @@ TEST(ChainSolver, EstimatorGivesTheSameTrajectoryAsWithCeres) {
     max_dp = std::max(max_dp, (a[i].p_w_b - b[i].p_w_b).norm());
   }
   EXPECT_LT(max_dp, 1e-3) << "chain vs Ceres final states differ by " << max_dp << " m";
+}
+
+// One ChainSolver reused across windows of different sizes (as the smoother
+// does) gives bit-identical results to a fresh one-shot solve: the work space
+// keeps no state between solves.
+TEST(ChainSolver, ReusedSolverMatchesOneShotSolves) {
+  ChainSolver reused;
+  for (int trial = 0; trial < 4; ++trial) {
+    const int n = trial % 2 == 0 ? 9 : 4;  // grow, shrink, grow, shrink
+    std::mt19937 rng(300 + trial), rng2(300 + trial);
+    Chain a = makeChain(n, rng), b = makeChain(n, rng2);
+    auto blocks = [](Chain& c, std::vector<double*>* poses, std::vector<double*>* sbs) {
+      for (std::size_t i = 0; i < c.pose.size(); ++i) {
+        poses->push_back(c.pose[i].data());
+        sbs->push_back(c.sb[i].data());
+      }
+    };
+    std::vector<double*> pa, sa, pb, sb;
+    blocks(a, &pa, &sa);
+    blocks(b, &pb, &sb);
+    ChainSolverOptions co;
+    co.max_iterations = 50;
+    co.max_time_s = 10.0;  // no wall-time cut: both runs do the same iterations
+    const ChainSolverSummary ra = reused.solve(pa, sa, a.factors, co);
+    const ChainSolverSummary rb = solveChain(pb, sb, b.factors, co);
+    ASSERT_TRUE(ra.usable && rb.usable);
+    EXPECT_EQ(ra.iterations, rb.iterations) << "trial " << trial;
+    EXPECT_EQ(ra.final_cost, rb.final_cost) << "trial " << trial;
+    EXPECT_EQ(maxDiff(a, b), 0.0) << "trial " << trial;
+    EXPECT_LT(ra.final_cost, ra.initial_cost);
+  }
 }
 
 }  // namespace

@@ -25,11 +25,7 @@ EstimatorOptions matchedOptions(const sim::SimData& d) {
   o.l_b_ant_m = d.options.l_b_ant;
   o.R_v_b = d.R_v_b;
   o.gnss_cov_scale = 1.0;    // the simulator reports its true sigmas
-  // Its fix noise is white: a fix-to-fix step carries both fixes' noise, and the
-  // predicted step leans on the previous fix through the velocity, ~2 sigma per axis
-  // (a real receiver's solution changes far more slowly; fix_screen.h).
-  o.gnss_step_sigma_h_m = 2.0 * d.options.gnss_sigma_h_m;
-  o.gnss_step_sigma_u_m = 2.0 * d.options.gnss_sigma_v_m;
+  sim::matchStepTestToWhiteFixes(d.options, &o);
   o.nhc = false;             // the simulated body slips freely? keep the model exact
   o.zupt = true;
   return o;
