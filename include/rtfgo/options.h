@@ -40,7 +40,7 @@ struct EstimatorOptions {
   double gnss_loss_scale = 1.0;           // robust loss scale on the whitened residual, sigma
   double gnss_chi2_gate = 16.27;          // chi^2(3) gate of a fix vs prediction (p=0.999); <=0 off
   int gnss_gate_max_consecutive = 2;      // after this many step-consistent rejections in a row, re-anchor at the next, fixes
-  double gnss_step_gate = 16.27;          // chi^2(3) gate of the fix-to-fix step vs the predicted step; <=0 off
+  double gnss_step_gate = 0.0;            // chi^2(3) gate of the fix-to-fix step vs the predicted step (16.27: p=0.999); <=0 off
   double gnss_step_sigma_h_m = 0.4;       // horizontal drift rate of the receiver's error allowed by the step test, m/sqrt(s)
   double gnss_step_sigma_u_m = 0.8;       // vertical drift rate of the receiver's error allowed by the step test, m/sqrt(s)
   bool gnss_velocity = false;             // use receiver velocity when present
