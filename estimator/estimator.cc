@@ -12,6 +12,7 @@
 #include "estimator/fix_screen.h"
 #include "estimator/imu_buffer.h"
 #include "estimator/initializer.h"
+#include "estimator/mount_calibration.h"
 #include "estimator/sample_checks.h"
 #include "estimator/math/so3.h"
 #include "estimator/smoother.h"
@@ -28,10 +29,13 @@ constexpr int kGateWarmupFixes = 10;  // state speed below which a quiet IMU mea
 }  // namespace
 
 struct Estimator::Impl {
-  explicit Impl(const EstimatorOptions& o) : options(o), screen(o) {}
+  explicit Impl(const EstimatorOptions& o)
+      : options(o), screen(o), mount(o.R_v_b, o.nhc_mount_time_constant_s) {}
 
   EstimatorOptions options;
   FixScreen screen;  // absolute chi^2 gate + fix-to-fix step test (fix_screen.h)
+  MountCalibration mount;  // online R_v_b refinement for the NHC (mount_calibration.h)
+  std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;  // previous accepted fix (antenna, world)
   LocalFrame frame;
   Eigen::Vector3d g_w = Eigen::Vector3d(0, 0, -9.80665);
   ImuBuffer imu;
@@ -147,6 +151,7 @@ struct Estimator::Impl {
     init->reset();
     prop.reset();
     screen.clear();
+    last_accepted_z.reset();
     consecutive_high_nis = 0;
     ++counters.resets;
     summary->reset = true;
@@ -190,6 +195,22 @@ struct Estimator::Impl {
     collectOutputs();
     resetPropagation();
     imu.dropBefore(t_ns - secondsToNs(std::max(2.0, 2.0 * options.init_static_s)));
+  }
+
+  // Feeds the GNSS velocity between this accepted fix and the previous one (antenna
+  // displacement / Δt, minus the lever-arm term R(ω × l)) in the newest state's body
+  // frame to the mount calibration; the refined R_v_b goes to the NHC of the next nodes.
+  void calibrateMount(TimeNs t_ns, const Eigen::Vector3d& z_w) {
+    const auto prev = last_accepted_z;
+    last_accepted_z = std::make_pair(t_ns, z_w);
+    if (!options.nhc || !options.nhc_mount_calibration || !prev || fixes_since_start < kGateWarmupFixes) return;
+    const double dt_s = nsToSeconds(t_ns - prev->first);
+    if (!(dt_s > 0.0)) return;
+    const NavState& x = smoother->newest();
+    const Eigen::Vector3d w_b = imu.at(t_ns).w_b - x.b_g;
+    const Eigen::Vector3d v_ant_w = (z_w - prev->second) / dt_s;
+    const Eigen::Vector3d v_b = x.q_w_b.conjugate() * v_ant_w - w_b.cross(smoother->leverArm());
+    if (mount.observe(v_b, x.q_w_b.conjugate() * x.v_w, w_b, dt_s)) smoother->setVehicleRotation(mount.R_v_b());
   }
 
   bool silentTooLong(TimeNs t_ns) const {
@@ -381,6 +402,7 @@ struct Estimator::Impl {
       ++fixes_since_start;
       last_accepted_fix_t_ns = fix.t_ns;
       ++counters.gnss_accepted;
+      calibrateMount(fix.t_ns, m.z_w);
       consecutive_high_nis = summary.nis > options.nis_reset_threshold ? consecutive_high_nis + 1 : 0;
       if (consecutive_high_nis >= options.nis_reset_epochs) {
         reset("persistent inconsistency: NIS above " + std::to_string(options.nis_reset_threshold), &summary);
@@ -533,6 +555,8 @@ void Estimator::origin(double* lat_deg, double* lon_deg, double* h_m) const {
 }
 const EstimatorOptions& Estimator::options() const { return impl_->options; }
 Estimator::Counters Estimator::counters() const { return impl_->counters; }
+Eigen::Vector3d Estimator::mountCorrection() const { return impl_->mount.correction(); }
+
 Eigen::Vector3d Estimator::antennaLeverArm() const {
   return impl_->smoother ? impl_->smoother->leverArm() : impl_->options.l_b_ant_m;
 }

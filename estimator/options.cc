@@ -76,6 +76,8 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.real("stationary_accel_mps2", o.stationary_accel_mps2, "m/s^2", Rule::kPositive);
   v.flag("nhc", o.nhc);
   v.real("nhc_sigma_mps", o.nhc_sigma_mps, "m/s", Rule::kPositive);
+  v.flag("nhc_mount_calibration", o.nhc_mount_calibration);
+  v.real("nhc_mount_time_constant_s", o.nhc_mount_time_constant_s, "s", Rule::kPositive);
   // --- smoother ---
   v.real("lag_s", o.lag_s, "s (inf = batch)", Rule::kPositiveOrInf);
   v.integer("smoothing_latency", o.smoothing_latency, "GNSS epochs", 0);

@@ -98,6 +98,9 @@ class FixedLagSmoother {
   // The antenna lever arm in use: the online estimate when estimate_lever_arm
   // is on (after the last solve), else options.l_b_ant_m. Body frame, m.
   Eigen::Vector3d leverArm() const;
+  // Body -> vehicle rotation for the NHC of the nodes added from now on (the online
+  // mount calibration refines it; factors already in the window keep theirs).
+  void setVehicleRotation(const Eigen::Matrix3d& R_v_b) { options_.R_v_b = R_v_b; }
 
  private:
   struct Node;

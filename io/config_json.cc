@@ -54,6 +54,8 @@ std::vector<Binding> bindings(EstimatorOptions& o) {
       {"stationary_accel_mps2", Kind::kReal, &o.stationary_accel_mps2},
       {"nhc", Kind::kBool, &o.nhc},
       {"nhc_sigma_mps", Kind::kReal, &o.nhc_sigma_mps},
+      {"nhc_mount_calibration", Kind::kBool, &o.nhc_mount_calibration},
+      {"nhc_mount_time_constant_s", Kind::kReal, &o.nhc_mount_time_constant_s},
       {"lag_s", Kind::kReal, &o.lag_s},
       {"smoothing_latency", Kind::kInt, &o.smoothing_latency},
       {"max_node_interval_s", Kind::kReal, &o.max_node_interval_s},

@@ -57,6 +57,8 @@ EstimatorOptions allChanged() {
   o.stationary_accel_mps2 = 0.2;
   o.nhc = false;
   o.nhc_sigma_mps = 0.25;
+  o.nhc_mount_calibration = !o.nhc_mount_calibration;
+  o.nhc_mount_time_constant_s = 45.0;
   o.lag_s = kInf;
   o.smoothing_latency = 2;
   o.max_node_interval_s = 0.5;

@@ -84,6 +84,9 @@ class Estimator {
   // The antenna lever arm in use, body frame, m: the online estimate with
   // options.estimate_lever_arm, else options.l_b_ant_m.
   Eigen::Vector3d antennaLeverArm() const;
+  // Correction the online mount calibration (options.nhc_mount_calibration) applied to
+  // options.R_v_b: rotation vector in the vehicle frame, rad (y = pitch, z = yaw).
+  Eigen::Vector3d mountCorrection() const;
 
  private:
   explicit Estimator(const EstimatorOptions& options);

@@ -53,6 +53,8 @@ struct EstimatorOptions {
   double stationary_accel_mps2 = 0.3;      // stationary detector: |f|-g std threshold, m/s^2
   bool nhc = true;                         // non-holonomic constraint (cars)
   double nhc_sigma_mps = 0.11;             // lateral/vertical vehicle velocity sigma, m/s
+  bool nhc_mount_calibration = true;       // refine R_v_b's pitch/yaw online from the GNSS velocity direction
+  double nhc_mount_time_constant_s = 60.0; // low-pass time constant of that refinement (forward driving), s
 
   // --- smoother ---
   double lag_s = 10.0;                     // marginalization lag, s (inf = batch)

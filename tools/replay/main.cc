@@ -163,6 +163,8 @@ int main(int argc, char** argv) {
                                {"marginalization", res.marginalization_time_s}};
     j["solver_iterations"] = res.solver_iterations;
     j["lever_arm_m"] = {res.lever_arm_m.x(), res.lever_arm_m.y(), res.lever_arm_m.z()};
+    const Eigen::Vector3d mount_deg = res.mount_correction_rad * (180.0 / M_PI);
+    j["mount_correction_deg"] = {mount_deg.x(), mount_deg.y(), mount_deg.z()};
     j["outputs"] = res.outputs.size();
     j["wall_time_s"] = res.wall_time_s;
     j["update_ms"] = {{"mean", mean_ms}, {"median", 1e3 * percentile(res.update_times_s, 0.5)},

@@ -159,6 +159,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   res.gnss_gated = static_cast<std::size_t>(n.gnss_gated);
   res.resets = static_cast<std::size_t>(n.resets);
   res.lever_arm_m = est.antennaLeverArm();
+  res.mount_correction_rad = est.mountCorrection();
 
   // Score against the truth when the dataset has it.
   Result<std::vector<io::TruthSample>> truth = io::readTruthCsv(c.dataset_dir + "/truth.csv");

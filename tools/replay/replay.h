@@ -35,6 +35,7 @@ struct ReplayResult {
   std::size_t imu_samples = 0, gnss_fixes = 0;
   std::size_t imu_rejected = 0, gnss_rejected = 0, gnss_gated = 0, resets = 0;
   Eigen::Vector3d lever_arm_m = Eigen::Vector3d::Zero();  // antenna lever arm at the end (estimated if enabled), body, m
+  Eigen::Vector3d mount_correction_rad = Eigen::Vector3d::Zero();  // R_v_b correction at the end, vehicle frame, rad
   double wall_time_s = 0.0;                // estimator only (after loading)
   std::vector<double> update_times_s;      // per GNSS-epoch update (whole update), s
   double build_time_s = 0.0, solve_time_s = 0.0, marginalization_time_s = 0.0;  // sums over updates, s
