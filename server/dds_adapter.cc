@@ -59,11 +59,8 @@ Result<std::unique_ptr<DdsAdapter>> DdsAdapter::create(Service* service) {
   const dds_entity_t ack_t = dds_wire::createTopic(pp, &rtfgo_dds_IngestAck_desc, dds_names::kAckTopic);
   const dds_entity_t req_t = dds_wire::createTopic(pp, &rtfgo_dds_SessionRequest_desc, dds_names::kSessionRequestTopic);
   const dds_entity_t rep_t = dds_wire::createTopic(pp, &rtfgo_dds_SessionReply_desc, dds_names::kSessionReplyTopic);
-  dds_qos_t* in_qos = dds_wire::inputQos();
-  a->imu_reader_ = dds_create_reader(pp, imu_t, in_qos, nullptr);
-  a->gnss_reader_ = dds_create_reader(pp, gnss_t, in_qos, nullptr);
-  a->request_reader_ = dds_create_reader(pp, req_t, in_qos, nullptr);
-  dds_delete_qos(in_qos);
+  // Writers first: with the listener, a batch may be acknowledged from the
+  // moment its reader exists.
   dds_qos_t* q1 = dds_wire::outputQos(1);
   dds_qos_t* q64 = dds_wire::outputQos(64);
   dds_qos_t* q16 = dds_wire::outputQos(16);
@@ -74,6 +71,22 @@ Result<std::unique_ptr<DdsAdapter>> DdsAdapter::create(Service* service) {
   dds_delete_qos(q1);
   dds_delete_qos(q64);
   dds_delete_qos(q16);
+  a->on_receive_ = c.dds_ingest_on_receive;
+  dds_listener_t* on_imu = nullptr;
+  dds_listener_t* on_gnss = nullptr;
+  if (a->on_receive_) {
+    on_imu = dds_create_listener(a.get());
+    on_gnss = dds_create_listener(a.get());
+    dds_lset_data_available(on_imu, &DdsAdapter::onImuData);
+    dds_lset_data_available(on_gnss, &DdsAdapter::onGnssData);
+  }
+  dds_qos_t* in_qos = dds_wire::inputQos();
+  a->imu_reader_ = dds_create_reader(pp, imu_t, in_qos, on_imu);
+  a->gnss_reader_ = dds_create_reader(pp, gnss_t, in_qos, on_gnss);
+  a->request_reader_ = dds_create_reader(pp, req_t, in_qos, nullptr);
+  dds_delete_qos(in_qos);
+  if (on_imu != nullptr) dds_delete_listener(on_imu);  // the readers keep copies
+  if (on_gnss != nullptr) dds_delete_listener(on_gnss);
   for (dds_entity_t e : {imu_t, gnss_t, cur_t, sm_t, ack_t, req_t, rep_t, a->imu_reader_, a->gnss_reader_,
                          a->request_reader_, a->current_writer_, a->smoothed_writer_, a->ack_writer_, a->reply_writer_}) {
     if (e < 0) return fail("creating DDS topics/readers/writers", e);
@@ -84,8 +97,10 @@ Result<std::unique_ptr<DdsAdapter>> DdsAdapter::create(Service* service) {
   a->gnss_cond_ = dds_create_readcondition(a->gnss_reader_, DDS_ANY_STATE);
   a->request_cond_ = dds_create_readcondition(a->request_reader_, DDS_ANY_STATE);
   dds_waitset_attach(a->waitset_, a->guard_, 0);
-  dds_waitset_attach(a->waitset_, a->imu_cond_, 1);
-  dds_waitset_attach(a->waitset_, a->gnss_cond_, 2);
+  if (!a->on_receive_) {
+    dds_waitset_attach(a->waitset_, a->imu_cond_, 1);
+    dds_waitset_attach(a->waitset_, a->gnss_cond_, 2);
+  }
   dds_waitset_attach(a->waitset_, a->request_cond_, 3);
   DdsAdapter* raw = a.get();
   a->thread_ = std::thread([raw] { raw->readLoop(); });
@@ -94,6 +109,12 @@ Result<std::unique_ptr<DdsAdapter>> DdsAdapter::create(Service* service) {
 
 DdsAdapter::~DdsAdapter() {
   stop_ = true;
+  // Waits for a listener call in progress; none starts afterwards.
+  if (on_receive_) {
+    for (dds_entity_t r : {imu_reader_, gnss_reader_}) {
+      if (r > 0) (void)dds_set_listener(r, nullptr);
+    }
+  }
   if (guard_ > 0) dds_set_guardcondition(guard_, true);
   if (thread_.joinable()) thread_.join();
   participant_.reset();  // deletes the participant and everything in it (and the domain if ours alone)
@@ -105,15 +126,17 @@ void DdsAdapter::readLoop() {
     dds_attach_t triggered[4];
     (void)dds_waitset_wait(waitset_, triggered, 4, DDS_MSECS(200));
     if (stop_) break;
-    got.clear();
-    takeImu(&got);
-    takeGnss(&got);
-    // IMU and GNSS come on two topics: restore the writers' order (source
-    // timestamps) before they reach the session, so its reorder window only
-    // has to absorb real transport delays.
-    std::stable_sort(got.begin(), got.end(),
-                     [](const Received& a, const Received& b) { return a.source_ts < b.source_ts; });
-    for (Received& r : got) submit(r.vehicle_id, std::move(r.batch));
+    if (!on_receive_) {
+      got.clear();
+      takeImu(imu_reader_, &got);
+      takeGnss(gnss_reader_, &got);
+      // IMU and GNSS come on two topics: restore the writers' order (source
+      // timestamps) before they reach the session, so its reorder window only
+      // has to absorb real transport delays.
+      std::stable_sort(got.begin(), got.end(),
+                       [](const Received& a, const Received& b) { return a.source_ts < b.source_ts; });
+      for (Received& r : got) submit(r.vehicle_id, std::move(r.batch));
+    }
     // After the batches taken with them: a "delete" or a query sent after the
     // last batch sees it queued first on the session's worker.
     takeRequests();
@@ -199,6 +222,28 @@ void DdsAdapter::answer(const rtfgo_dds_SessionRequest& req) {
   (void)dds_write(reply_writer_, &rep);
 }
 
+// Listener path: batches are submitted in arrival order (a fix ahead of its
+// IMU waits in the session, which paces fixes by the IMU anyway).
+void DdsAdapter::onImuData(dds_entity_t reader, void* arg) {
+  auto* a = static_cast<DdsAdapter*>(arg);
+  if (a->stop_.load(std::memory_order_relaxed)) return;
+  std::vector<Received> got;
+  a->takeImu(reader, &got);
+  a->submitAll(&got);
+}
+
+void DdsAdapter::onGnssData(dds_entity_t reader, void* arg) {
+  auto* a = static_cast<DdsAdapter*>(arg);
+  if (a->stop_.load(std::memory_order_relaxed)) return;
+  std::vector<Received> got;
+  a->takeGnss(reader, &got);
+  a->submitAll(&got);
+}
+
+void DdsAdapter::submitAll(std::vector<Received>* got) {
+  for (Received& r : *got) submit(r.vehicle_id, std::move(r.batch));
+}
+
 void DdsAdapter::submit(const std::string& vehicle_id, IngestBatch batch) {
   received_.fetch_add(1);
   const std::uint64_t seq = batch.seq;
@@ -228,12 +273,12 @@ void DdsAdapter::submit(const std::string& vehicle_id, IngestBatch batch) {
   });
 }
 
-void DdsAdapter::takeImu(std::vector<Received>* out) {
+void DdsAdapter::takeImu(dds_entity_t reader, std::vector<Received>* out) {
   constexpr int kMax = 64;
   for (;;) {
     void* samples[kMax] = {nullptr};
     dds_sample_info_t infos[kMax];
-    const dds_return_t n = dds_take(imu_reader_, samples, infos, kMax, kMax);
+    const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
     if (n <= 0) return;
     const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
     for (int i = 0; i < n; ++i) {
@@ -248,17 +293,17 @@ void DdsAdapter::takeImu(std::vector<Received>* out) {
       for (std::uint32_t k = 0; k < m->samples._length; ++k) b.imu[k] = dds_wire::fromDds(m->samples._buffer[k]);
       out->push_back({infos[i].source_timestamp, m->vehicle_id, std::move(b)});
     }
-    dds_return_loan(imu_reader_, samples, n);
+    dds_return_loan(reader, samples, n);
     if (n < kMax) return;
   }
 }
 
-void DdsAdapter::takeGnss(std::vector<Received>* out) {
+void DdsAdapter::takeGnss(dds_entity_t reader, std::vector<Received>* out) {
   constexpr int kMax = 64;
   for (;;) {
     void* samples[kMax] = {nullptr};
     dds_sample_info_t infos[kMax];
-    const dds_return_t n = dds_take(gnss_reader_, samples, infos, kMax, kMax);
+    const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
     if (n <= 0) return;
     const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
     for (int i = 0; i < n; ++i) {
@@ -273,7 +318,7 @@ void DdsAdapter::takeGnss(std::vector<Received>* out) {
       for (std::uint32_t k = 0; k < m->fixes._length; ++k) b.gnss[k] = dds_wire::fromDds(m->fixes._buffer[k]);
       out->push_back({infos[i].source_timestamp, m->vehicle_id, std::move(b)});
     }
-    dds_return_loan(gnss_reader_, samples, n);
+    dds_return_loan(reader, samples, n);
     if (n < kMax) return;
   }
 }

@@ -7,6 +7,18 @@
 // out (create / delete / estimate / trajectory, answered on the reader thread).
 // Topic names, QoS, the embedded config and conversions: proto/dds_wire.h.
 //
+// Receive path (config.dds_ingest_on_receive, default): the IMU and GNSS
+// readers have a data-available listener, so batches are taken on the thread
+// that delivers them (Cyclone's receive thread; the writer's own thread for a
+// writer in this process) and queued on their session's worker at once: no
+// wake-up of an adapter thread per batch (rtfgo-load, 1000 sessions, with the
+// tester's listeners: 4-8x fewer context switches, ~25 % less CPU;
+// server/README.md, Load). The ingest itself stays
+// on the workers: run inline, ~10k cheap batches/s would saturate the one
+// delivering thread. Session requests stay on the adapter's waitset thread
+// (they wait for workers). dds_ingest_on_receive false: that thread takes
+// the batches too (the former path).
+//
 // Network: loopback only by default. The Cyclone config is embedded (interface
 // config.dds_interface = "lo", multicast off, unicast peer 127.0.0.1) and passed
 // to dds_create_domain(); if the interface is missing, creation fails - it never
@@ -52,8 +64,13 @@ class DdsAdapter {
     IngestBatch batch;
   };
   void readLoop();
-  void takeImu(std::vector<Received>* out);
-  void takeGnss(std::vector<Received>* out);
+  void takeImu(dds_entity_t reader, std::vector<Received>* out);
+  void takeGnss(dds_entity_t reader, std::vector<Received>* out);
+  // Data-available listeners of the IMU / GNSS reader (arg = the adapter).
+  // Cyclone runs a reader's listener one call at a time, so per-reader order holds.
+  static void onImuData(dds_entity_t reader, void* arg);
+  static void onGnssData(dds_entity_t reader, void* arg);
+  void submitAll(std::vector<Received>* got);
   void submit(const std::string& vehicle_id, IngestBatch batch);
   void takeRequests();
   void answer(const rtfgo_dds_SessionRequest& req);
@@ -73,6 +90,7 @@ class DdsAdapter {
     std::vector<rtfgo_dds_Estimate> estimates;
   };
   std::map<std::string, CachedReply> replies_;
+  bool on_receive_ = false;  // ingest from the listener (config.dds_ingest_on_receive)
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> received_{0};
   std::thread thread_;

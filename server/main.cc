@@ -35,7 +35,7 @@ Options:
   --http-host ADDR    bind address (default 127.0.0.1: loopback only)
   --dds on|off        serve DDS (default off); loopback-only unless dds_interface
                       or dds_config_file name something else
-  --workers N         session worker threads (default 0 = one per core)
+  --workers N         session worker threads (default 0 = two per core)
   --log-level L       debug|info|warn|error (default info)
   --<field> VALUE     any other config field, e.g. --max-sessions 500,
                       --late-tolerance-s 0.2, --auth-token s3cret,

@@ -35,6 +35,7 @@ std::vector<Field> fields(ServerConfig& c) {
           {"dds_interface", &c.dds_interface},
           {"dds_peer", &c.dds_peer},
           {"dds_config_file", &c.dds_config_file},
+          {"dds_ingest_on_receive", &c.dds_ingest_on_receive},
           {"workers", &c.workers},
           {"max_sessions", &c.max_sessions},
           {"max_batch_samples", &c.max_batch_samples},

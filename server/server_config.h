@@ -30,9 +30,13 @@ struct ServerConfig {
   std::string dds_interface = "lo";        // network interface; loopback-only by default
   std::string dds_peer = "127.0.0.1";      // unicast peer (multicast is off)
   std::string dds_config_file;             // optional Cyclone XML replacing the embedded config
+  // IMU/GNSS batches taken on Cyclone's delivering thread (a data-available
+  // listener) and, when cheap and their session idle, ingested right there;
+  // false = taken by the adapter's own waitset thread, every batch via a worker.
+  bool dds_ingest_on_receive = true;
 
   // --- sessions and limits ---
-  int workers = 0;                         // session worker threads; 0 = number of cores
+  int workers = 0;                         // session worker threads; 0 = 2 x number of cores
   std::size_t max_sessions = 2000;         // sessions overall (503 above)
   std::size_t max_batch_samples = 5000;    // samples per batch (413 above)
   std::size_t max_queued_samples = 5000;   // per session, queued not yet processed (429 above)

@@ -106,6 +106,30 @@ TEST_F(LoadTool, DdsFewSessionsNoLossNoErrorsInPrivateNetns) {
   EXPECT_GE(j["estimates"].get<double>(), 0.95 * j["batches_sent"].get<double>());
 }
 
+// The receive paths: by default acks/estimates are taken by listeners and the
+// spawned server ingests from its readers' listener; the former paths (reader
+// thread woken by a waitset, the adapter's own thread) still give a clean run.
+TEST_F(LoadTool, DdsReceivePathsReportedAndBothClean) {
+  const ToolRun def = runTool("--dds --require-netns --sessions 3 --duration 2 --variants 1 --json");
+  if (def.exit_code == 3) GTEST_SKIP() << "no private network namespace permitted (unshare(CLONE_NEWNET)): DDS not run";
+  ASSERT_EQ(def.exit_code, 0) << def.out;
+  const nlohmann::json d = nlohmann::json::parse(def.out, nullptr, false);
+  ASSERT_FALSE(d.is_discarded()) << def.out;
+  EXPECT_EQ(d["dds_reader"], "listener");
+  EXPECT_EQ(d["server_dds_ingest"], "on-receive");
+  expectClean(d, 3, 3 * 20 + 3 * 2);
+  const ToolRun old = runTool(
+      "--dds --require-netns --sessions 3 --duration 2 --variants 1 --dds-reader waitset --server-dds-ingest thread --json");
+  ASSERT_EQ(old.exit_code, 0) << old.out;
+  const nlohmann::json o = nlohmann::json::parse(old.out, nullptr, false);
+  ASSERT_FALSE(o.is_discarded()) << old.out;
+  EXPECT_EQ(o["dds_reader"], "waitset");
+  EXPECT_EQ(o["server_dds_ingest"], "thread");
+  expectClean(o, 3, 3 * 20 + 3 * 2);
+  EXPECT_EQ(runTool("--dds --dds-reader poll --sessions 1 --duration 1").exit_code, 2);
+  EXPECT_EQ(runTool("--dds --server-dds-ingest inline --sessions 1 --duration 1").exit_code, 2);
+}
+
 TEST_F(LoadTool, RefusesNonLoopbackTargets) {
   EXPECT_EQ(runTool("--url http://10.1.2.3:8080 --sessions 1 --duration 1").exit_code, 2);
   EXPECT_EQ(runTool("--dds --dds-interface eth0 --sessions 1 --duration 1").exit_code, 2);

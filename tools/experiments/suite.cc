@@ -14,6 +14,8 @@ std::vector<Ablation> allAblations() {
       {"zupt_off", "no zero-velocity update when stationary", R"({"zupt": false})"},
       {"nhc_off", "no non-holonomic constraint", R"({"nhc": false})"},
       {"gnss_velocity_on", "receiver velocity factors (where the input has velocity)", R"({"gnss_velocity": true})"},
+      {"mount_calibration_off", "no online NHC mount (pitch/yaw) calibration", R"({"nhc_mount_calibration": false})"},
+      {"step_test_on", "fix-to-fix step test of the GNSS (gnss_step_gate 16.27)", R"({"gnss_step_gate": 16.27})"},
   };
 }
 

@@ -1,8 +1,13 @@
 // DDS driver of rtfgo-load: one writer thread walks a min-heap of every
 // vehicle's next due batch and writes an ImuBatch (plus a GnssBatch when the
-// batch carries fixes); one reader thread takes acknowledgements and current
-// estimates in bulk from a waitset. Ingest latency = write -> ack; sample-to-
-// estimate = scheduled send -> the current estimate of that seq arrives.
+// batch carries fixes). Acknowledgements and current estimates are taken by a
+// data-available listener on the thread that delivers them (Cyclone's receive
+// thread, or the server's writing thread when it runs in this process): the
+// arrival time is stamped without waking a reader thread per sample, so the
+// tester's own wake-ups do not compete with the server for the CPU.
+// (--dds-reader waitset: one reader thread woken through a waitset, as before.)
+// Ingest latency = write -> ack; sample-to-estimate = scheduled send -> the
+// current estimate of that seq arrives.
 #include <dds/dds.h>
 
 #include <atomic>
@@ -35,7 +40,8 @@ std::size_t vehicleIndex(const char* id) {
 
 class DdsRun {
  public:
-  DdsRun(const Workload& w, dds_entity_t pp, Recorder* rec) : w_(w), pp_(pp), rec_(rec) {}
+  DdsRun(const Workload& w, dds_entity_t pp, Recorder* rec, bool listener)
+      : w_(w), pp_(pp), rec_(rec), listener_(listener) {}
 
   Status open() {
     dds_qos_t* in = dds_wire::inputQos();
@@ -44,11 +50,21 @@ class DdsRun {
     gnss_w_ = dds_create_writer(
         pp_, dds_wire::createTopic(pp_, &rtfgo_dds_GnssBatch_desc, dds_wire::topics::kGnssTopic), in, nullptr);
     // Readers of outputs that must see every sample use the input QoS (dds_wire.h).
+    dds_listener_t* on_cur = nullptr;
+    dds_listener_t* on_ack = nullptr;
+    if (listener_) {
+      on_cur = dds_create_listener(this);
+      on_ack = dds_create_listener(this);
+      dds_lset_data_available(on_cur, [](dds_entity_t r, void* self) { static_cast<DdsRun*>(self)->takeEstimates(r); });
+      dds_lset_data_available(on_ack, [](dds_entity_t r, void* self) { static_cast<DdsRun*>(self)->takeAcks(r); });
+    }
     cur_r_ = dds_create_reader(
-        pp_, dds_wire::createTopic(pp_, &rtfgo_dds_Estimate_desc, dds_wire::topics::kCurrentTopic), in, nullptr);
+        pp_, dds_wire::createTopic(pp_, &rtfgo_dds_Estimate_desc, dds_wire::topics::kCurrentTopic), in, on_cur);
     ack_r_ = dds_create_reader(pp_, dds_wire::createTopic(pp_, &rtfgo_dds_IngestAck_desc, dds_wire::topics::kAckTopic),
-                               in, nullptr);
+                               in, on_ack);
     dds_delete_qos(in);
+    if (on_cur != nullptr) dds_delete_listener(on_cur);
+    if (on_ack != nullptr) dds_delete_listener(on_ack);
     for (dds_entity_t e : {imu_w_, gnss_w_, cur_r_, ack_r_}) {
       if (e < 0) return Status(StatusCode::kIoError, std::string("creating DDS readers/writers: ") + dds_strretcode(e));
     }
@@ -59,45 +75,67 @@ class DdsRun {
     waitset_ = dds_create_waitset(pp_);
     guard_ = dds_create_guardcondition(pp_);
     dds_waitset_attach(waitset_, guard_, 0);
-    dds_waitset_attach(waitset_, dds_create_readcondition(cur_r_, DDS_ANY_STATE), 1);
-    dds_waitset_attach(waitset_, dds_create_readcondition(ack_r_, DDS_ANY_STATE), 2);
+    if (!listener_) {  // a read condition would stay triggered while a listener takes
+      dds_waitset_attach(waitset_, dds_create_readcondition(cur_r_, DDS_ANY_STATE), 1);
+      dds_waitset_attach(waitset_, dds_create_readcondition(ack_r_, DDS_ANY_STATE), 2);
+    }
     return Status::Ok();
   }
 
+  // Waitset mode only (with listeners the thread just waits for stop()).
   void readLoop() {
-    constexpr int kMax = 256;
-    void* s[kMax];
-    dds_sample_info_t inf[kMax];
     while (!stop_.load()) {
       dds_attach_t trig[3];
       (void)dds_waitset_wait(waitset_, trig, 3, DDS_MSECS(100));
-      for (;;) {
-        std::memset(s, 0, sizeof s);
-        const dds_return_t n = dds_take(cur_r_, s, inf, kMax, kMax);
-        const std::int64_t now = monoNs();
-        for (int i = 0; i < n; ++i) {
-          if (!inf[i].valid_data) continue;
-          const auto* e = static_cast<const rtfgo_dds_Estimate*>(s[i]);
-          if (BatchRecord* r = record(e->vehicle_id, e->seq)) rec_->estimated(r, now);
+      if (listener_) continue;
+      takeEstimates(cur_r_);
+      takeAcks(ack_r_);
+    }
+  }
+
+  // Everything available now (loaned samples, returned in chunks).
+  void takeEstimates(dds_entity_t reader) {
+    constexpr int kMax = 64;
+    void* s[kMax];
+    dds_sample_info_t inf[kMax];
+    for (;;) {
+      std::memset(s, 0, sizeof s);
+      const dds_return_t n = dds_take(reader, s, inf, kMax, kMax);
+      if (n <= 0) return;
+      const std::int64_t now = monoNs();
+      for (int i = 0; i < n; ++i) {
+        if (!inf[i].valid_data) continue;
+        const auto* e = static_cast<const rtfgo_dds_Estimate*>(s[i]);
+        if (BatchRecord* r = record(e->vehicle_id, e->seq)) {
+          rec_->estimated(r, now, e->latency.queue_s, e->latency.process_s, /*with_fix=*/e->seq % 2 == 0);
         }
-        if (n > 0) dds_return_loan(cur_r_, s, n);
-        std::memset(s, 0, sizeof s);
-        const dds_return_t m = dds_take(ack_r_, s, inf, kMax, kMax);
-        const std::int64_t now2 = monoNs();
-        for (int i = 0; i < m; ++i) {
-          if (!inf[i].valid_data) continue;
-          const auto* a = static_cast<const rtfgo_dds_IngestAck*>(s[i]);
-          BatchRecord* r = record(a->vehicle_id, a->seq);
-          if (r == nullptr) continue;
-          if (a->status == 200) {
-            rec_->acked(r, now2, a->imu_accepted + a->gnss_accepted, a->rejected, a->duplicate);
-          } else {
-            rec_->error(r, "dds_" + std::to_string(a->status), std::string(a->error_code) + ": " + a->message);
-          }
-        }
-        if (m > 0) dds_return_loan(ack_r_, s, m);
-        if (n < kMax && m < kMax) break;
       }
+      dds_return_loan(reader, s, n);
+      if (n < kMax) return;
+    }
+  }
+  void takeAcks(dds_entity_t reader) {
+    constexpr int kMax = 64;
+    void* s[kMax];
+    dds_sample_info_t inf[kMax];
+    for (;;) {
+      std::memset(s, 0, sizeof s);
+      const dds_return_t m = dds_take(reader, s, inf, kMax, kMax);
+      if (m <= 0) return;
+      const std::int64_t now = monoNs();
+      for (int i = 0; i < m; ++i) {
+        if (!inf[i].valid_data) continue;
+        const auto* a = static_cast<const rtfgo_dds_IngestAck*>(s[i]);
+        BatchRecord* r = record(a->vehicle_id, a->seq);
+        if (r == nullptr) continue;
+        if (a->status == 200) {
+          rec_->acked(r, now, a->imu_accepted + a->gnss_accepted, a->rejected, a->duplicate);
+        } else {
+          rec_->error(r, "dds_" + std::to_string(a->status), std::string(a->error_code) + ": " + a->message);
+        }
+      }
+      dds_return_loan(reader, s, m);
+      if (m < kMax) return;
     }
   }
 
@@ -131,7 +169,7 @@ class DdsRun {
       rtfgo_dds_ImuBatch m;
       std::memset(&m, 0, sizeof m);
       dds_wire::copyString(m.vehicle_id, id);
-      m.seq = 2 * d.batch + 1;
+      m.seq = 2 * d.batch + 1;  // odd: IMU; even: the GNSS batch of the same tick
       ibuf.clear();
       for (const ImuSample& x : imu) ibuf.push_back(dds_wire::toDds(x));
       m.samples._length = m.samples._maximum = static_cast<std::uint32_t>(ibuf.size());
@@ -155,6 +193,10 @@ class DdsRun {
     dds_set_guardcondition(guard_, true);
   }
   void close() {
+    // Waits for a listener call in progress (none starts afterwards).
+    for (dds_entity_t r : {cur_r_, ack_r_}) {
+      if (r > 0) (void)dds_set_listener(r, nullptr);
+    }
     for (dds_entity_t e : {waitset_, guard_, imu_w_, gnss_w_, cur_r_, ack_r_}) {
       if (e > 0) dds_delete(e);
     }
@@ -176,6 +218,7 @@ class DdsRun {
   const Workload& w_;
   dds_entity_t pp_;
   Recorder* rec_;
+  bool listener_;
   dds_entity_t imu_w_ = 0, gnss_w_ = 0, cur_r_ = 0, ack_r_ = 0, waitset_ = 0, guard_ = 0;
   std::atomic<bool> stop_{false};
 };
@@ -184,7 +227,7 @@ class DdsRun {
 
 Status runDdsLoad(const LoadConfig& c, const Workload& w, std::int32_t participant, std::int64_t* start_ns,
                   Recorder* rec) {
-  DdsRun run(w, participant, rec);
+  DdsRun run(w, participant, rec, c.dds_listener);
   const Status s = run.open();
   if (!s.ok()) {
     run.close();

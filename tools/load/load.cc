@@ -63,6 +63,30 @@ Percentiles percentiles(std::vector<double> v) {
   return p;
 }
 
+TailBreakdown tailBreakdown(const std::vector<double>& latency_s, const std::vector<LatencyParts>& parts) {
+  TailBreakdown t;
+  if (latency_s.empty() || parts.size() != latency_s.size()) return t;
+  const double p99_ms = percentiles(latency_s).p99_ms;
+  for (std::size_t i = 0; i < latency_s.size(); ++i) {
+    const LatencyParts& p = parts[i];
+    if (1e3 * latency_s[i] < p99_ms || p.queue_s < 0.0 || p.process_s < 0.0) continue;
+    ++t.n;
+    if (p.with_fix) ++t.with_fix;
+    t.total_ms += 1e3 * latency_s[i];
+    t.send_lag_ms += 1e3 * p.send_lag_s;
+    t.queue_ms += 1e3 * p.queue_s;
+    t.process_ms += 1e3 * p.process_s;
+  }
+  if (t.n == 0) return t;
+  const double k = 1.0 / static_cast<double>(t.n);
+  t.total_ms *= k;
+  t.send_lag_ms *= k;
+  t.queue_ms *= k;
+  t.process_ms *= k;
+  t.transport_ms = t.total_ms - t.send_lag_ms - t.queue_ms - t.process_ms;
+  return t;
+}
+
 bool isLoopbackHost(const std::string& h) {
   return h == "localhost" || h == "::1" || h.compare(0, 4, "127.") == 0;
 }
@@ -118,6 +142,7 @@ Result<LoadResult> runLoad(const LoadConfig& config) {
     sc.dds_domain = c.dds_domain;
     sc.dds_interface = c.dds_interface;
     sc.dds_peer = c.dds_peer;
+    sc.dds_ingest_on_receive = c.server_dds_ingest_on_receive;
     if (Status s = sc.validate(); !s.ok()) return s;
     svc = std::make_unique<server::Service>(sc, nullptr);
     if (sc.http) {

@@ -55,7 +55,11 @@ struct LoadConfig {
 
   int client_threads = 0;           // HTTP sending threads; 0 = min(sessions, max(8, sessions / 10))
   bool connection_per_vehicle = false;  // HTTP: a keep-alive connection per vehicle (else per sending thread)
-  int workers = 0;                  // spawned server's workers; 0 = cores
+  int workers = 0;                  // spawned server's workers; 0 = the server's default (2 x cores)
+  // DDS: acks and estimates taken by a data-available listener on the thread
+  // delivering them (true), or by a reader thread woken through a waitset.
+  bool dds_listener = true;
+  bool server_dds_ingest_on_receive = true;  // spawned server's dds_ingest_on_receive
   double drain_timeout_s = 5.0;     // wait for outstanding acks after the last send
   std::string vehicle_prefix;       // "" = "load<pid>"
 };
@@ -65,6 +69,21 @@ struct Percentiles {
   std::size_t n = 0;
 };
 Percentiles percentiles(std::vector<double> values_s);
+
+// Where the slowest sample-to-estimate latencies (those >= the p99) went, as
+// means over those batches, ms: the generator's send lag, the server's queue
+// (receive -> worker start) and processing, and the rest (transport both
+// ways: send -> server receive, estimate written -> arrived). Queue and
+// processing come from the estimate's latency fields (DDS); n = 0 if unknown.
+struct LatencyParts {
+  double send_lag_s, queue_s, process_s;  // queue/process < 0: unknown
+  bool with_fix;                          // a batch with a GNSS fix
+};
+struct TailBreakdown {
+  std::size_t n = 0, with_fix = 0;        // batches in the tail, of which carried a fix
+  double total_ms = 0.0, send_lag_ms = 0.0, queue_ms = 0.0, process_ms = 0.0, transport_ms = 0.0;
+};
+TailBreakdown tailBreakdown(const std::vector<double>& latency_s, const std::vector<LatencyParts>& parts);
 
 struct LoadResult {
   LoadConfig config;
@@ -76,6 +95,7 @@ struct LoadResult {
   std::map<std::string, std::uint64_t> errors_by_kind;  // "http_503", "transport", "dds_write", ...
   std::string first_error;
   Percentiles ingest, estimate, send_lag;  // send_lag: actual send - scheduled send
+  TailBreakdown estimate_tail;      // the sample-to-estimate latencies >= p99, split up
   std::uint64_t sends_late = 0;     // sends more than 10 ms behind schedule
   // Spawned server only (-1 otherwise): samples its sessions accepted, its metrics.
   long long server_samples_accepted = -1;

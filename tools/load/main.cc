@@ -42,7 +42,13 @@ const char* kUsage = R"(rtfgo-load: N concurrent vehicles streaming to rtfgo-ser
   --client-threads N      HTTP sending threads (min(N, max(8, N/10)))
   --connection-per-vehicle  HTTP: one keep-alive connection per vehicle (default: one per sending
                           thread, shared by its vehicles as behind a gateway; same offered load)
-  --workers N             spawned server's worker threads (0 = cores)
+  --workers N             spawned server's worker threads (0 = the server's default, 2 x cores)
+  --dds-reader listener|waitset
+                          DDS: acks/estimates taken by a listener on the delivering thread (default)
+                          or by a reader thread woken through a waitset (a wake-up per sample)
+  --server-dds-ingest on-receive|thread
+                          spawned server's dds_ingest_on_receive (default on-receive) or its
+                          waitset thread with every batch via a worker (the former path)
   --dds-domain N --dds-interface IF --dds-peer ADDR   DDS network (lo, 127.0.0.1)
   --allow-remote          permit a non-loopback --url host or DDS interface
   --no-netns              spawned DDS: stay on the host loopback (default: private netns when permitted)
@@ -116,6 +122,21 @@ int main(int argc, char** argv) {
     else if (a == "--client-threads") { value(&v); c.client_threads = static_cast<int>(v); }
     else if (a == "--connection-per-vehicle") c.connection_per_vehicle = true;
     else if (a == "--workers") { value(&v); c.workers = static_cast<int>(v); }
+    else if (a == "--dds-reader") {
+      const std::string m = text();
+      if (m != "listener" && m != "waitset") {
+        std::fprintf(stderr, "rtfgo-load: --dds-reader listener|waitset\n");
+        return 2;
+      }
+      c.dds_listener = m == "listener";
+    } else if (a == "--server-dds-ingest") {
+      const std::string m = text();
+      if (m != "on-receive" && m != "thread") {
+        std::fprintf(stderr, "rtfgo-load: --server-dds-ingest on-receive|thread\n");
+        return 2;
+      }
+      c.server_dds_ingest_on_receive = m == "on-receive";
+    }
     else if (a == "--drain-timeout") value(&c.drain_timeout_s);
     else if (a == "--dds-domain") { value(&v); c.dds_domain = static_cast<int>(v); domain_given = true; }
     else if (a == "--dds-interface") c.dds_interface = text();

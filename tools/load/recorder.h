@@ -58,12 +58,18 @@ class Recorder {
     std::lock_guard<std::mutex> l(mu_);
     ingest_.push_back(1e-9 * static_cast<double>(now_ns - r->send_ns.load(std::memory_order_relaxed)));
   }
-  // The current estimate produced by this batch arrived at now_ns.
-  void estimated(BatchRecord* r, std::int64_t now_ns) {
+  // The current estimate produced by this batch arrived at now_ns; queue_s /
+  // process_s: the server's own figures carried by the estimate (< 0 unknown).
+  // with_fix: the batch carried a GNSS fix (its estimate waited for a smoother update).
+  void estimated(BatchRecord* r, std::int64_t now_ns, double queue_s = -1.0, double process_s = -1.0,
+                 bool with_fix = false) {
     if (r->estimated.exchange(true)) return;
     estimates.fetch_add(1);
+    const std::int64_t due = r->due_ns.load(std::memory_order_relaxed);
     std::lock_guard<std::mutex> l(mu_);
-    estimate_.push_back(1e-9 * static_cast<double>(now_ns - r->due_ns.load(std::memory_order_relaxed)));
+    estimate_.push_back(1e-9 * static_cast<double>(now_ns - due));
+    parts_.push_back(
+        {1e-9 * static_cast<double>(r->send_ns.load(std::memory_order_relaxed) - due), queue_s, process_s, with_fix});
   }
   // A refusal or failure of a sent batch (r may be nullptr for errors not tied to one).
   void error(BatchRecord* r, const std::string& kind, const std::string& message) {
@@ -96,6 +102,7 @@ class Recorder {
     out->estimate = percentiles(estimate_);
     out->send_lag = percentiles(send_lag_);
     out->sends_late = sends_late;
+    out->estimate_tail = tailBreakdown(estimate_, parts_);
   }
   bool allAnswered() const { return batches_acked.load() + batches_refused.load() >= batches_sent.load(); }
 
@@ -107,6 +114,7 @@ class Recorder {
   std::unique_ptr<BatchRecord[]> records_;
   mutable std::mutex mu_;
   std::vector<double> ingest_, estimate_, send_lag_;  // s
+  std::vector<LatencyParts> parts_;                   // beside estimate_
   std::uint64_t sends_late = 0;
   std::map<std::string, std::uint64_t> errors_by_kind_;
   std::string first_error_;

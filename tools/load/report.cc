@@ -34,6 +34,10 @@ nlohmann::json resultObject(const LoadResult& r) {
   j["gnss_phase"] = c.gnss_phase == GnssPhase::kSpread ? "spread" : "aligned";
   j["data"] = c.dataset_dir.empty() ? "simulated" : c.dataset_dir;
   if (c.transport == Transport::kHttp) j["connections"] = c.connection_per_vehicle ? "per_vehicle" : "per_thread";
+  if (c.transport == Transport::kDds) {
+    j["dds_reader"] = c.dds_listener ? "listener" : "waitset";
+    if (c.url.empty()) j["server_dds_ingest"] = c.server_dds_ingest_on_receive ? "on-receive" : "thread";
+  }
   j["wall_s"] = r.wall_s;
   j["batches_sent"] = r.batches_sent;
   j["batches_acked"] = r.batches_acked;
@@ -54,6 +58,12 @@ nlohmann::json resultObject(const LoadResult& r) {
   j["ingest_latency_ms"] = pctJson(r.ingest);
   j["estimate_latency_ms"] = pctJson(r.estimate);
   j["send_lag_ms"] = pctJson(r.send_lag);
+  if (r.estimate_tail.n > 0) {
+    const TailBreakdown& t = r.estimate_tail;
+    j["estimate_tail_ms"] = {{"n", t.n},           {"with_fix", t.with_fix},    {"mean", t.total_ms},
+                             {"send_lag", t.send_lag_ms}, {"queue", t.queue_ms}, {"process", t.process_ms},
+                             {"transport", t.transport_ms}};
+  }
   j["sends_late"] = r.sends_late;
   if (r.server_samples_accepted >= 0) {
     j["server"] = {{"samples_accepted", r.server_samples_accepted},
@@ -97,6 +107,10 @@ std::string resultText(const LoadResult& r) {
   o << "rtfgo-load: " << c.sessions << " sessions over " << (c.transport == Transport::kHttp ? "HTTP" : "DDS")
     << " (" << (c.url.empty() ? "spawned in-process server" : c.url) << (c.isolated ? ", private network namespace" : "")
     << (c.transport == Transport::kHttp ? (c.connection_per_vehicle ? ", a connection per vehicle" : ", a connection per sending thread") : "")
+    << (c.transport == Transport::kDds ? (c.dds_listener ? ", replies by listener" : ", replies by waitset thread") : "")
+    << (c.transport == Transport::kDds && c.url.empty()
+            ? (c.server_dds_ingest_on_receive ? ", server ingest on receive" : ", server ingest on its thread")
+            : "")
     << "), " << c.duration_s << " s, ";
   if (c.dataset_dir.empty()) {
     o << "simulated IMU " << c.imu_rate_hz << " Hz in " << c.batch_rate_hz << " Hz batches, GNSS " << c.gnss_rate_hz
@@ -119,6 +133,15 @@ std::string resultText(const LoadResult& r) {
   o << "ingest latency (send -> ack): " << pctText(r.ingest) << "\n";
   o << "sample-to-estimate (scheduled send -> current estimate): " << pctText(r.estimate) << "\n";
   o << "send lag (actual - scheduled send): " << pctText(r.send_lag) << ", " << r.sends_late << " sends > 10 ms late\n";
+  if (r.estimate_tail.n > 0) {
+    const TailBreakdown& t = r.estimate_tail;
+    char b[256];
+    std::snprintf(b, sizeof b,
+                  "slowest 1 %% (n = %zu, %zu with a fix; mean %.2f ms): send lag %.2f, server queue %.2f, "
+                  "processing %.2f, transport %.2f ms\n",
+                  t.n, t.with_fix, t.total_ms, t.send_lag_ms, t.queue_ms, t.process_ms, t.transport_ms);
+    o << b;
+  }
   if (r.server_samples_accepted >= 0) {
     o << "server: samples accepted " << r.server_samples_accepted << ", " << r.server_updates
       << " smoother updates, mean solve " << r.server_solve_mean_ms << " ms, mean queue wait "
