@@ -51,6 +51,9 @@ void gauge(std::string* out, const char* name, const char* help, double v) {
 std::string Metrics::prometheus(const Gauges& g) const {
   std::string out;
   gauge(&out, "rtfgo_sessions", "Open sessions.", static_cast<double>(g.sessions));
+  gauge(&out, "rtfgo_trajectory_points", "Stored estimates over all sessions (both kinds).",
+        static_cast<double>(g.trajectory_points));
+  gauge(&out, "rtfgo_trajectory_points_cap", "max_trajectory_points_total.", static_cast<double>(g.trajectory_points_cap));
   gauge(&out, "rtfgo_ready", "1 if the server accepts data.", g.ready ? 1.0 : 0.0);
   gauge(&out, "rtfgo_queued_samples", "Samples accepted and not yet processed, all sessions.",
         static_cast<double>(g.queued_samples));

@@ -42,6 +42,8 @@ struct Metrics {
     std::size_t sessions = 0;
     std::vector<std::size_t> worker_queue_depth;  // per worker, tasks
     std::size_t queued_samples = 0;               // over all sessions
+    std::size_t trajectory_points = 0;            // stored estimates over all sessions
+    std::size_t trajectory_points_cap = 0;        // max_trajectory_points_total
     bool ready = true;
   };
   std::string prometheus(const Gauges& gauges) const;

@@ -42,6 +42,7 @@ std::vector<Field> fields(ServerConfig& c) {
           {"max_queued_samples", &c.max_queued_samples},
           {"max_queued_tasks", &c.max_queued_tasks},
           {"max_trajectory_points", &c.max_trajectory_points},
+          {"max_trajectory_points_total", &c.max_trajectory_points_total},
           {"max_lag_s", &c.max_lag_s},
           {"late_tolerance_s", &c.late_tolerance_s},
           {"idle_timeout_s", &c.idle_timeout_s},
@@ -99,6 +100,7 @@ Status ServerConfig::validate() const {
   if (max_queued_samples < max_batch_samples) return bad("max_queued_samples must be >= max_batch_samples");
   if (max_queued_tasks < 1) return bad("max_queued_tasks must be >= 1");
   if (max_trajectory_points < 1) return bad("max_trajectory_points must be >= 1");
+  if (max_trajectory_points_total < 2) return bad("max_trajectory_points_total must be >= 2");
   if (!(max_lag_s > 0.0) || !std::isfinite(max_lag_s)) return bad("max_lag_s must be finite and > 0");
   if (!(late_tolerance_s >= 0.0 && late_tolerance_s <= 10.0)) return bad("late_tolerance_s must be in [0, 10] s");
   if (!(idle_timeout_s > 0.0)) return bad("idle_timeout_s must be > 0 s");

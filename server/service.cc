@@ -102,7 +102,8 @@ Service::Service(const ServerConfig& config, Logger* logger)
     : config_(config),
       logger_(logger),
       sessions_(config.max_sessions),
-      pool_(workerCount(config.workers), config.max_queued_tasks) {
+      pool_(workerCount(config.workers), config.max_queued_tasks),
+      trajectory_budget_(std::make_shared<TrajectoryBudget>(config.max_trajectory_points_total)) {
   reaper_ = std::thread([this] { reaperLoop(); });
 }
 
@@ -146,6 +147,7 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   settings.late_tolerance_s = spec.late_tolerance_s.value_or(config_.late_tolerance_s);
   settings.idle_timeout_s = spec.idle_timeout_s.value_or(config_.idle_timeout_s);
   settings.max_trajectory_points = config_.max_trajectory_points;
+  settings.budget = trajectory_budget_;
   settings.idempotency_window = config_.idempotency_window;
   if (!(settings.late_tolerance_s >= 0.0 && settings.late_tolerance_s <= 10.0)) {
     return makeError(ErrorKind::kInvalidValue, "late_tolerance_s must be in [0, 10] s", "late_tolerance_s");
@@ -383,6 +385,8 @@ std::string Service::metricsText() const {
   Metrics::Gauges g;
   g.sessions = sessions_.size();
   g.queued_samples = sessions_.queuedSamples();
+  g.trajectory_points = trajectory_budget_->total();
+  g.trajectory_points_cap = trajectory_budget_->cap();
   for (int w = 0; w < pool_.size(); ++w) g.worker_queue_depth.push_back(pool_.queued(w));
   g.ready = ready_;
   return metrics_.prometheus(g);

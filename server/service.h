@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "server/log.h"
+#include "server/trajectory_budget.h"
 #include "server/metrics.h"
 #include "server/server_config.h"
 #include "server/service_types.h"
@@ -85,6 +86,7 @@ class Service {
   Metrics metrics_;
   SessionManager sessions_;
   WorkerPool pool_;
+  std::shared_ptr<TrajectoryBudget> trajectory_budget_;  // shared with the sessions (they may outlive their map entry)
   std::atomic<bool> ready_{true};
   std::mutex reaper_mu_;
   std::condition_variable reaper_cv_;

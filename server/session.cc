@@ -21,7 +21,15 @@ Session::Session(std::string vehicle_id, std::unique_ptr<Estimator> estimator, c
       est_(std::move(estimator)),
       settings_(settings),
       created_utc_ns_(now_utc_ns),
-      last_activity_utc_ns_(now_utc_ns) {}
+      last_activity_utc_ns_(now_utc_ns) {
+  if (settings_.budget) settings_.budget->sessionOpened();
+}
+
+Session::~Session() {
+  if (!settings_.budget) return;
+  settings_.budget->removed(realtime_.size() + smoothed_.size());
+  settings_.budget->sessionClosed();
+}
 
 namespace {
 std::string lateReason(TimeNs t_ns, TimeNs horizon_ns, double tol_s) {
@@ -150,11 +158,21 @@ void Session::release(bool flush_all, std::vector<Rejection>* rejected,
 }
 
 void Session::record(const ServiceTimes& times, IngestAck* ack) {
+  TrajectoryBudget* budget = settings_.budget.get();
+  auto drop = [&](std::deque<EstimateOut>* q) {
+    q->pop_front();
+    ++trajectory_dropped_;
+    if (budget) budget->removed(1);
+  };
   auto push = [&](std::deque<EstimateOut>* q, EstimateOut e) {
     q->push_back(std::move(e));
-    while (q->size() > settings_.max_trajectory_points) {
-      q->pop_front();
-      ++trajectory_dropped_;
+    if (budget) budget->added(1);
+    while (q->size() > settings_.max_trajectory_points) drop(q);
+    // Server-wide budget exceeded: keep this session to its fair share, oldest
+    // points of the longer trajectory first.
+    if (budget && budget->over()) {
+      const std::size_t share = budget->fairShare();
+      while (realtime_.size() + smoothed_.size() > share) drop(realtime_.size() >= smoothed_.size() ? &realtime_ : &smoothed_);
     }
   };
   if (released_imu_ns_ != std::numeric_limits<TimeNs>::min()) {

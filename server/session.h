@@ -19,6 +19,7 @@
 
 #include "rtfgo/estimator.h"
 #include "server/service_types.h"
+#include "server/trajectory_budget.h"
 
 namespace rtfgo::server {
 
@@ -27,10 +28,14 @@ struct SessionSettings {
   double idle_timeout_s = 300.0;          // s
   std::size_t max_trajectory_points = 36000;
   std::size_t idempotency_window = 256;
+  std::shared_ptr<TrajectoryBudget> budget;  // server-wide cap on stored estimates (none: per-session cap only)
 };
 
 class Session {
  public:
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
   static Outcome<std::unique_ptr<Session>> create(const std::string& vehicle_id, const EstimatorOptions& options,
                                                   const SessionSettings& settings, std::int64_t now_utc_ns);
 

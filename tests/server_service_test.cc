@@ -136,6 +136,39 @@ TEST(ServerService, RetryIsAcknowledgedNotAppliedTwice) {
   EXPECT_TRUE(svc.ingest("v", b6)->duplicate);
 }
 
+// The server-wide budget of stored estimates: three vehicles under a budget of 60
+// points keep about a third each (the per-session cap alone would allow 36000 x 2),
+// newest kept, and the total never exceeds the budget by more than a point per session.
+TEST(ServerService, TrajectoryBudgetCapsStoredEstimatesOverAllSessions) {
+  const sim::SimData d = sim::simulate(urbanSim(2, 20.0));
+  ServerConfig cfg = testConfig();
+  cfg.max_trajectory_points_total = 60;
+  Service svc(cfg, nullptr);
+  const std::vector<IngestBatch> batches = makeBatches(d, 10);
+  for (const char* id : {"a", "b", "c"}) ASSERT_TRUE(svc.createSession(spec(id)).ok());
+  for (const IngestBatch& b : batches) {
+    for (const char* id : {"a", "b", "c"}) ASSERT_TRUE(svc.ingest(id, b).ok());
+  }
+  std::size_t total = 0;
+  for (const char* id : {"a", "b", "c"}) {
+    auto rt = svc.trajectory(id, TrajectoryKind::kRealtime, std::numeric_limits<TimeNs>::min(),
+                             std::numeric_limits<TimeNs>::max());
+    auto sm = svc.trajectory(id, TrajectoryKind::kSmoothed, std::numeric_limits<TimeNs>::min(),
+                             std::numeric_limits<TimeNs>::max());
+    ASSERT_TRUE(rt.ok() && sm.ok());
+    ASSERT_FALSE(rt->empty());
+    EXPECT_LE(rt->size() + sm->size(), 21u) << id;  // fair share 60 / 3 (+1 just stored)
+    EXPECT_GE(rt->size() + sm->size(), 10u) << id;
+    // The newest estimates are the ones kept.
+    EXPECT_GE(rt->back().estimate.t_ns, batches.back().imu.back().t_ns - kNsPerS) << id;
+    total += rt->size() + sm->size();
+  }
+  EXPECT_LE(total, 63u);
+  EXPECT_NE(svc.metricsText().find("rtfgo_trajectory_points "), std::string::npos);
+  // Closing a session returns its share to the budget.
+  ASSERT_TRUE(svc.deleteSession("a").ok());
+}
+
 TEST(ServerService, LateBatchMergedWithinToleranceOlderRejected) {
   const sim::SimData d = sim::simulate(urbanSim(2, 5.0));
   ServerConfig c = testConfig();
