@@ -39,6 +39,17 @@ struct LoopbackDdsServer {
   std::unique_ptr<DdsAdapter> dds;
 };
 
+// Config of the HTTP client test servers: 2 workers, `http_threads` HTTP threads,
+// no reorder window, sessions created explicitly.
+inline ServerConfig httpTestConfig(int http_threads) {
+  ServerConfig c;
+  c.workers = 2;
+  c.http_threads = http_threads;
+  c.late_tolerance_s = 0.0;
+  c.create_on_first_data = false;
+  return c;
+}
+
 // Config of the DDS test servers: 2 workers, 4 HTTP threads, DDS on `domain`,
 // a 0.2 s reorder window (IMU and GNSS topics are read in any order).
 inline ServerConfig ddsTestConfig(int domain) {

@@ -164,7 +164,6 @@ TEST(ChainSolver, EstimatorGivesTheSameTrajectoryAsWithCeres) {
     o.R_v_b = d.R_v_b;
     o.l_b_ant_m = so.l_b_ant;
     o.gnss_cov_scale = 1.0;
-    sim::matchStepTestToWhiteFixes(so, &o);
     o.chain_solver = chain;
     o.max_solve_time_s = 10.0;  // no wall-time cut: compare converged solutions
     o.solver_function_tolerance = 1e-10;

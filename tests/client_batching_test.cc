@@ -19,14 +19,7 @@ namespace {
 
 namespace st = server::testing;
 
-server::ServerConfig config() {
-  server::ServerConfig c;
-  c.workers = 2;
-  c.http_threads = 4;
-  c.late_tolerance_s = 0.0;
-  c.create_on_first_data = false;
-  return c;
-}
+server::ServerConfig config() { return st::httpTestConfig(4); }
 
 ImuSample imuAt(int i) {
   ImuSample s;

@@ -19,6 +19,7 @@
 #include <mutex>
 #include <thread>
 
+#include "tests/support/wait.h"
 #include "tests/support/netns.h"
 #include "io/config_json.h"
 #include "rtfgo/client.h"
@@ -78,15 +79,7 @@ void expectSame(const std::vector<Estimate>& ref, const std::vector<Estimate>& g
   }
 }
 
-template <class F>
-bool waitFor(F done, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
-}
+using test::waitFor;
 
 TEST(ClientDds, BadUrlOrMissingInterfaceIsAnErrorOfEveryCall) {
   Client bad("dds://999");

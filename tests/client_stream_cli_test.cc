@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/test_files.h"
 #include "eval/table.h"
 #include "server/http_server.h"
 #include "server/service.h"
@@ -28,11 +29,7 @@ extern char** environ;
 namespace rtfgo {
 namespace {
 
-std::string sourceDir() {
-  const char* env = std::getenv("RTFGO_SOURCE_DIR");
-  const std::string file = __FILE__;
-  return env != nullptr ? env : file.substr(0, file.rfind("/tests/"));
-}
+using test::sourceDir;
 
 std::string streamExe() {
   return (std::filesystem::read_symlink("/proc/self/exe").parent_path() / "rtfgo-stream").string();

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "tests/support/test_files.h"
 #include "tests/support/netns.h"
 #include "server/dds_adapter.h"
 #include "server/test_http_server.h"
@@ -24,11 +25,7 @@
 namespace rtfgo {
 namespace {
 
-std::string sourceDir() {
-  const char* env = std::getenv("RTFGO_SOURCE_DIR");
-  const std::string file = __FILE__;
-  return env != nullptr ? env : file.substr(0, file.rfind("/tests/"));
-}
+using test::sourceDir;
 
 // A Service with HTTP (port 0) and DDS adapters on `domain`.
 struct DdsServer : server::testing::LoopbackDdsServer {

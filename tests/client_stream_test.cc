@@ -14,6 +14,7 @@
 #include <string>
 #include <unistd.h>
 
+#include "tests/support/test_files.h"
 #include "io/rtklib_pos.h"
 #include "server/http_server.h"
 #include "server/service.h"
@@ -27,11 +28,7 @@
 namespace rtfgo {
 namespace {
 
-std::string sourceDir() {
-  const char* env = std::getenv("RTFGO_SOURCE_DIR");
-  const std::string file = __FILE__;
-  return env != nullptr ? env : file.substr(0, file.rfind("/tests/"));
-}
+using test::sourceDir;
 std::string datasetDir() { return sourceDir() + "/tests/data/drive-0708"; }
 
 struct ServerFixture : server::testing::LoopbackHttpServer {

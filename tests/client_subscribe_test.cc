@@ -10,6 +10,7 @@
 #include <mutex>
 #include <thread>
 
+#include "tests/support/wait.h"
 #include "io/config_json.h"
 #include "rtfgo/client.h"
 #include "server/test_http_server.h"
@@ -20,24 +21,9 @@ namespace {
 
 namespace st = server::testing;
 
-server::ServerConfig config() {
-  server::ServerConfig c;
-  c.workers = 2;
-  c.http_threads = 8;
-  c.late_tolerance_s = 0.0;
-  c.create_on_first_data = false;
-  return c;
-}
+server::ServerConfig config() { return st::httpTestConfig(8); }
 
-template <class F>
-bool waitFor(F done, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return true;
-}
+using test::waitFor;
 
 ClientOptions polling() {
   ClientOptions o;

@@ -25,7 +25,6 @@ EstimatorOptions matchedOptions(const sim::SimData& d) {
   o.l_b_ant_m = d.options.l_b_ant;
   o.R_v_b = d.R_v_b;
   o.gnss_cov_scale = 1.0;    // the simulator reports its true sigmas
-  sim::matchStepTestToWhiteFixes(d.options, &o);
   o.nhc = false;             // the simulated body slips freely? keep the model exact
   o.zupt = true;
   return o;

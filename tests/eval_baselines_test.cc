@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/test_files.h"
 #include "eval/metrics.h"
 #include "eval/table.h"
 #include "io/dataset.h"
@@ -19,13 +20,7 @@
 namespace rtfgo::eval {
 namespace {
 
-std::string sharedDataDir() {
-  if (const char* env = std::getenv("RTFGO_SHARED_DATA")) return env;
-  if (const char* src = std::getenv("RTFGO_SOURCE_DIR")) return std::string(src) + "/../shared/data";
-  std::string here = __FILE__;  // <source>/tests/eval_baselines_test.cc
-  for (int up = 0; up < 2; ++up) here = here.substr(0, here.find_last_of('/'));
-  return here + "/../shared/data";
-}
+using test::sharedDataDir;
 
 bool exists(const std::string& path) { return std::ifstream(path).good(); }
 

@@ -60,7 +60,6 @@ TEST(LeverArm, OnlineEstimateRecoversHorizontalLeverArm) {
   o.imu = so.imu_noise;
   o.R_v_b = d.R_v_b;
   o.gnss_cov_scale = 1.0;
-  sim::matchStepTestToWhiteFixes(so, &o);
   o.nhc = false;
   o.l_b_ant_m = Eigen::Vector3d(0.0, 0.0, 0.3);  // configured: 1 m off horizontally
   o.lever_arm_sigma_m = 1.0;
@@ -88,7 +87,6 @@ TEST(LeverArm, CorrectLeverArmStaysPut) {
   o.imu = so.imu_noise;
   o.R_v_b = d.R_v_b;
   o.gnss_cov_scale = 1.0;
-  sim::matchStepTestToWhiteFixes(so, &o);
   o.nhc = false;
   o.l_b_ant_m = so.l_b_ant;
   o.estimate_lever_arm = true;

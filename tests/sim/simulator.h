@@ -98,15 +98,6 @@ struct SimData {
   TimeNs startNs() const { return secondsToNs(options.start_gps_s); }
 };
 
-// The simulated fixes' noise is white, unlike a receiver's own filtered solution: a
-// fix-to-fix step carries both fixes' noise and the predicted step leans on the previous
-// fix through the velocity, ~2 sigma per axis. Sets the estimator's step test
-// (estimator/fix_screen.h) to that.
-inline void matchStepTestToWhiteFixes(const SimOptions& so, EstimatorOptions* o) {
-  o->gnss_step_sigma_h_m = 2.0 * so.gnss_sigma_h_m;
-  o->gnss_step_sigma_u_m = 2.0 * so.gnss_sigma_v_m;
-}
-
 SimData simulate(const SimOptions& options);
 
 }  // namespace rtfgo::sim

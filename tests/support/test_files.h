@@ -38,10 +38,13 @@ inline std::string writeTemp(const std::string& prefix, const std::string& name,
   return path;
 }
 
-// RTFGO_SOURCE_DIR (set by CTest), else ".".
+// RTFGO_SOURCE_DIR (set by CTest), else the source tree this header sits in (a test
+// binary run by hand).
 inline std::string sourceDir() {
-  const char* src = std::getenv("RTFGO_SOURCE_DIR");
-  return std::string(src != nullptr ? src : ".");
+  if (const char* src = std::getenv("RTFGO_SOURCE_DIR")) return src;
+  const std::string here = __FILE__;  // <source>/tests/support/test_files.h
+  const std::size_t cut = here.rfind("/tests/support/");
+  return cut == std::string::npos ? std::string(".") : here.substr(0, cut);
 }
 
 // RTFGO_SHARED_DATA (set by CTest), else <sourceDir()>/../shared/data.
