@@ -30,7 +30,7 @@ constexpr int kGateWarmupFixes = 10;  // state speed below which a quiet IMU mea
 
 struct Estimator::Impl {
   explicit Impl(const EstimatorOptions& o)
-      : options(o), screen(o), mount(o.R_v_b, o.nhc_mount_time_constant_s) {}
+      : options(o), screen(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
 
   EstimatorOptions options;
   FixScreen screen;  // absolute chi^2 gate + fix-to-fix step test (fix_screen.h)
@@ -168,6 +168,7 @@ struct Estimator::Impl {
     in.pre = pre ? std::move(pre) : preintegrate(t_ns);
     in.gnss = gnss;
     in.is_gnss_epoch = is_gnss_epoch;
+    in.w_b_radps = imu.at(t_ns).w_b - smoother->newest().b_g;
     // ZUPT needs both a quiet IMU and a slow state: constant-velocity driving on a
     // smooth road is as quiet as standing still for the IMU alone.
     if (options.zupt && smoother->newest().v_w.norm() < kZuptMaxSpeed_mps &&
@@ -198,19 +199,27 @@ struct Estimator::Impl {
   }
 
   // Feeds the GNSS velocity between this accepted fix and the previous one (antenna
-  // displacement / Δt, minus the lever-arm term R(ω × l)) in the newest state's body
-  // frame to the mount calibration; the refined R_v_b goes to the NHC of the next nodes.
+  // displacement / Δt, minus the lever-arm term ω × l) in the newest state's body
+  // frame, with the mean rate over the interval, to the mount calibration; the refined
+  // R_v_b and NHC point go to the NHC of the next nodes.
   void calibrateMount(TimeNs t_ns, const Eigen::Vector3d& z_w) {
     const auto prev = last_accepted_z;
     last_accepted_z = std::make_pair(t_ns, z_w);
-    if (!options.nhc || !options.nhc_mount_calibration || !prev || fixes_since_start < kGateWarmupFixes) return;
+    if (!options.nhc || !(options.nhc_mount_calibration || options.nhc_point_calibration) || !prev ||
+        fixes_since_start < kGateWarmupFixes)
+      return;
     const double dt_s = nsToSeconds(t_ns - prev->first);
     if (!(dt_s > 0.0)) return;
     const NavState& x = smoother->newest();
-    const Eigen::Vector3d w_b = imu.at(t_ns).w_b - x.b_g;
+    Eigen::Vector3d f_mean, w_mean;
+    if (!imu.mean(prev->first, t_ns, &f_mean, &w_mean)) w_mean = imu.at(t_ns).w_b;
+    const Eigen::Vector3d w_b = w_mean - x.b_g;
     const Eigen::Vector3d v_ant_w = (z_w - prev->second) / dt_s;
     const Eigen::Vector3d v_b = x.q_w_b.conjugate() * v_ant_w - w_b.cross(smoother->leverArm());
-    if (mount.observe(v_b, x.q_w_b.conjugate() * x.v_w, w_b, dt_s)) smoother->setVehicleRotation(mount.R_v_b());
+    if (mount.observe(v_b, x.q_w_b.conjugate() * x.v_w, w_b, dt_s)) {
+      smoother->setVehicleRotation(mount.R_v_b());
+      smoother->setNhcPoint(mount.l_b_nhc());
+    }
   }
 
   bool silentTooLong(TimeNs t_ns) const {
@@ -556,6 +565,8 @@ void Estimator::origin(double* lat_deg, double* lon_deg, double* h_m) const {
 const EstimatorOptions& Estimator::options() const { return impl_->options; }
 Estimator::Counters Estimator::counters() const { return impl_->counters; }
 Eigen::Vector3d Estimator::mountCorrection() const { return impl_->mount.correction(); }
+
+Eigen::Vector3d Estimator::nhcPoint() const { return impl_->mount.l_b_nhc(); }
 
 Eigen::Vector3d Estimator::antennaLeverArm() const {
   return impl_->smoother ? impl_->smoother->leverArm() : impl_->options.l_b_ant_m;

@@ -16,6 +16,21 @@
 // low-pass of time constant τ over usable epochs (speed ≥ kMinSpeed_mps, yaw rate ≤
 // kMaxRate_radps, steps ≤ kMaxStep_s):  R_v_b ← Exp(φ Δt/τ) R_v_b, capped at
 // kMaxCorrection_rad from the configured mount.
+//
+// The NHC holds at the vehicle's non-holonomic point N (rear axle), not at the IMU: a
+// point x_N ahead of N (vehicle frame, x forward) slides sideways in a turn by
+// v_v.y = −ω_v.z · x_N  (v = ω × r with r = N − IMU = (x_N, 0, 0): (ω × r).y = ω_z x_N,
+// and v_IMU.y + (ω × r).y = 0 at N). In a turn the GNSS chord points along the heading
+// of the interval's midpoint, R_w_b(t − Δt/2) = R_w_b(t) Exp(−ω Δt/2), not the newest
+// one (at 0.3 rad/s over 1 s that is 8.6°, 1.5 m/s of fake slip at 10 m/s), so
+// turning epochs use v_b(mid) = Exp(ω Δt/2) v_b(t). (Straight epochs keep v_b(t):
+// there the rotation is < kMaxRate_radps Δt / 2, and on the simulator it turned the
+// weakly observable mount yaw the wrong way, +0.17° in 240 s.) Turning epochs
+// (|ω_v.z| > kMaxRate_radps) give
+// a least-squares x_N = Σ ω_z (−v_v.y) Δt / Σ ω_z² Δt with the same forgetting τ,
+// started from the configured point with the weight of kPointPriorInfo (rad²/s): it
+// moves once the turns outweigh it, and is capped at ±kMaxPointOffset_m. On straight
+// epochs the mount's direction is taken at N (v + ω × l).
 #pragma once
 
 #include <Eigen/Core>
@@ -24,17 +39,30 @@ namespace rtfgo {
 
 class MountCalibration {
  public:
-  // R_v_b0: configured body -> vehicle FRD rotation; time_constant_s > 0.
-  MountCalibration(const Eigen::Matrix3d& R_v_b0, double time_constant_s);
+  // R_v_b0: configured body -> vehicle FRD rotation; time_constant_s > 0; l_b_nhc0:
+  // configured IMU -> non-holonomic point, body frame, m; estimate_point: refine its
+  // forward offset from turns (else it stays as configured); estimate_mount: refine the
+  // mount from straight driving (else R_v_b stays as configured).
+  MountCalibration(const Eigen::Matrix3d& R_v_b0, double time_constant_s,
+                   const Eigen::Vector3d& l_b_nhc0 = Eigen::Vector3d::Zero(), bool estimate_mount = true,
+                   bool estimate_point = false);
 
-  // One GNSS velocity in the body frame (m/s), the estimated velocity in the body frame
+  // One GNSS velocity in the body frame at the end of the interval (m/s), the estimated
+  // velocity in the body frame
   // (m/s: a GNSS velocity further than kMaxDisagreement_mps from it is a jump of the
-  // fixes, not a direction), the body rate (rad/s) and the interval spanned (s).
+  // fixes, not a direction), the mean body rate over the interval (rad/s) and the
+  // interval spanned (s).
   // Returns true when it was used.
   bool observe(const Eigen::Vector3d& v_b_gnss_mps, const Eigen::Vector3d& v_b_est_mps, const Eigen::Vector3d& w_b_radps,
                double dt_s);
 
   const Eigen::Matrix3d& R_v_b() const { return R_v_b_; }
+  // IMU -> non-holonomic point in the body frame (configured lateral/vertical parts,
+  // estimated forward offset), m.
+  Eigen::Vector3d l_b_nhc() const;
+  // Forward offset of the non-holonomic point from the IMU (vehicle frame x), m.
+  double pointOffset() const { return x_n_m_; }
+  int turnsUsed() const { return turns_used_; }
   // Correction from the configured mount: rotation vector in the vehicle frame, rad.
   Eigen::Vector3d correction() const;
   int used() const { return used_; }
@@ -44,11 +72,18 @@ class MountCalibration {
   static constexpr double kMaxCorrection_rad = 0.0873;  // 5°
   static constexpr double kMaxStep_s = 1.5;
   static constexpr double kMaxDisagreement_mps = 0.5;
+  static constexpr double kPointPriorInfo = 0.5;      // rad²/s: ~12 s of turning at 0.2 rad/s
+  static constexpr double kMaxPointOffset_m = 3.0;
 
  private:
   Eigen::Matrix3d R_v_b0_, R_v_b_;
   double time_constant_s_;
+  Eigen::Vector3d l_v_nhc0_;     // configured point in the vehicle frame (of R_v_b0), m
+  bool estimate_mount_, estimate_point_;
+  double s_ww_, s_wy_;           // forgetting sums of ω_z² Δt and ω_z (−v_y) Δt
+  double x_n_m_;                 // forward offset of N from the IMU, m
   int used_ = 0;
+  int turns_used_ = 0;
 };
 
 }  // namespace rtfgo

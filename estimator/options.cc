@@ -78,6 +78,8 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.real("nhc_sigma_mps", o.nhc_sigma_mps, "m/s", Rule::kPositive);
   v.flag("nhc_mount_calibration", o.nhc_mount_calibration);
   v.real("nhc_mount_time_constant_s", o.nhc_mount_time_constant_s, "s", Rule::kPositive);
+  v.lever("l_b_nhc_m", o.l_b_nhc_m);
+  v.flag("nhc_point_calibration", o.nhc_point_calibration);
   // --- smoother ---
   v.real("lag_s", o.lag_s, "s (inf = batch)", Rule::kPositiveOrInf);
   v.integer("smoothing_latency", o.smoothing_latency, "GNSS epochs", 0);

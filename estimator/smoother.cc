@@ -170,7 +170,7 @@ void FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool 
   addFactor(new LinearPriorFactor({BlockKind::kPose, BlockKind::kSpeedBias}, {poseVector(n->pose), sbVector(n->sb)},
                                   J, Eigen::VectorXd::Zero(15)),
             nullptr, {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}});
-  addUnaryFactors(n, gnss, false);
+  addUnaryFactors(n, gnss, false, gnss ? gnss->w_b_radps : Eigen::Vector3d::Zero());
   n->sync();
   UpdateSummary dummy;
   solve(&dummy);
@@ -203,7 +203,8 @@ void FixedLagSmoother::kalmanUpdate(Node* node, const Eigen::MatrixXd& H,
   node->P = symmetrize(IKH * node->P * IKH.transpose() + K * R * K.transpose());
 }
 
-void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurement>& gnss, bool zupt) {
+void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurement>& gnss, bool zupt,
+                                       const Eigen::Vector3d& w_b_radps) {
   n->sync();
   const Eigen::Matrix3d R_w_b = n->x_cache.q_w_b.toRotationMatrix();
   if (gnss) {
@@ -242,7 +243,9 @@ void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurem
                  Eigen::Matrix3d::Identity() * options_.zupt_sigma_mps * options_.zupt_sigma_mps);
   }
   if (options_.nhc) {
-    addFactor(new NonHolonomicFactor(options_.R_v_b, options_.nhc_sigma_mps), nullptr,
+    // At the non-holonomic point: + ω_b × l_b_nhc (motion_factors.h); the covariance
+    // update below is the same (the term does not depend on the state).
+    addFactor(new NonHolonomicFactor(options_.R_v_b, options_.nhc_sigma_mps, w_b_radps.cross(options_.l_b_nhc_m)), nullptr,
               {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}});
     // v_v = E R_v_b R_w_bᵀ v_w; d/dθ = E R_v_b hat(R_w_bᵀ v_w) (right perturbation).
     Eigen::Matrix<double, 2, 3> E;
@@ -278,7 +281,7 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
             input.pre);
   addFactor(new BiasRandomWalkFactor(input.pre->dt_s(), options_.imu), nullptr,
             {{i, BlockKind::kSpeedBias}, {j, BlockKind::kSpeedBias}});
-  addUnaryFactors(j, input.gnss, input.zupt);
+  addUnaryFactors(j, input.gnss, input.zupt, input.w_b_radps);
   reintegrateIfNeeded();
   summary->build_time_s = secondsSince(t_start);
 

@@ -47,6 +47,7 @@ struct NodeInput {
   std::shared_ptr<Preintegration> pre;      // from the newest node to t_ns
   std::optional<GnssMeasurement> gnss;      // accepted fix (after gating)
   bool zupt = false;                        // stationary at the node
+  Eigen::Vector3d w_b_radps = Eigen::Vector3d::Zero();  // bias-corrected body rate at t_ns (NHC point term), rad/s
   bool is_gnss_epoch = false;               // a GNSS epoch (counts for tau), even if the fix was gated
 };
 
@@ -101,13 +102,16 @@ class FixedLagSmoother {
   // Body -> vehicle rotation for the NHC of the nodes added from now on (the online
   // mount calibration refines it; factors already in the window keep theirs).
   void setVehicleRotation(const Eigen::Matrix3d& R_v_b) { options_.R_v_b = R_v_b; }
+  // IMU -> non-holonomic point lever arm (body frame, m) for the NHC of the nodes added
+  // from now on (refined online like the mount).
+  void setNhcPoint(const Eigen::Vector3d& l_b_nhc_m) { options_.l_b_nhc_m = l_b_nhc_m; }
 
  private:
   struct Node;
   struct FactorRecord;
   void addFactor(ceres::CostFunction* cost, ceres::LossFunction* loss,
                  std::vector<std::pair<Node*, BlockKind>> blocks, std::shared_ptr<Preintegration> pre = nullptr);
-  void addUnaryFactors(Node* node, const std::optional<GnssMeasurement>& gnss, bool zupt);
+  void addUnaryFactors(Node* node, const std::optional<GnssMeasurement>& gnss, bool zupt, const Eigen::Vector3d& w_b_radps);
   void kalmanUpdate(Node* node, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R);
   void reintegrateIfNeeded();
   bool solve(UpdateSummary* summary);

@@ -56,6 +56,8 @@ std::vector<Binding> bindings(EstimatorOptions& o) {
       {"nhc_sigma_mps", Kind::kReal, &o.nhc_sigma_mps},
       {"nhc_mount_calibration", Kind::kBool, &o.nhc_mount_calibration},
       {"nhc_mount_time_constant_s", Kind::kReal, &o.nhc_mount_time_constant_s},
+      {"l_b_nhc_m", Kind::kVec3, &o.l_b_nhc_m},
+      {"nhc_point_calibration", Kind::kBool, &o.nhc_point_calibration},
       {"lag_s", Kind::kReal, &o.lag_s},
       {"smoothing_latency", Kind::kInt, &o.smoothing_latency},
       {"max_node_interval_s", Kind::kReal, &o.max_node_interval_s},

@@ -59,6 +59,8 @@ EstimatorOptions allChanged() {
   o.nhc_sigma_mps = 0.25;
   o.nhc_mount_calibration = !o.nhc_mount_calibration;
   o.nhc_mount_time_constant_s = 45.0;
+  o.l_b_nhc_m = Eigen::Vector3d(0.0, -0.6, 0.1);
+  o.nhc_point_calibration = !o.nhc_point_calibration;
   o.lag_s = kInf;
   o.smoothing_latency = 2;
   o.max_node_interval_s = 0.5;

@@ -61,11 +61,27 @@ TEST(NonHolonomicFactor, ForwardMotionIsFreeSideSlipIsNot) {
   EXPECT_NEAR(r2[1], -5.0, 1e-12);
 }
 
+// In a left turn a point ahead of the rear axle slides left (ω × l): with the
+// non-holonomic point 0.5 m behind the IMU, the IMU's leftward slip is expected.
+TEST(NonHolonomicFactor, TurnSlipAheadOfTheRearAxleIsFree) {
+  const Eigen::Matrix3d R_v_b = Eigen::Vector3d(1.0, -1.0, -1.0).asDiagonal();  // FLU IMU
+  const Eigen::Vector3d w_b(0.0, 0.0, 0.3);          // turning left, rad/s
+  const Eigen::Vector3d l_b(-0.5, 0.0, 0.0);         // rear axle 0.5 m behind the IMU
+  NonHolonomicFactor at_axle(R_v_b, 0.1, w_b.cross(l_b));
+  NonHolonomicFactor at_imu(R_v_b, 0.1);
+  const std::vector<double> pose = poseBlock({0, 0, 0}, Eigen::Quaterniond::Identity());  // heading east
+  const Eigen::Vector3d zero = Eigen::Vector3d::Zero();
+  // IMU velocity: 10 m/s forward plus 0.3 * 0.5 = 0.15 m/s to the left (+y in FLU).
+  const std::vector<double> sb = speedBiasBlock({10.0, 0.15, 0.0}, zero, zero);
+  EXPECT_LT(evalResidual(at_axle, {pose, sb}).norm(), 1e-12);
+  EXPECT_NEAR(evalResidual(at_imu, {pose, sb})[0], -1.5, 1e-12);  // FRD y = −0.15 m/s, /σ
+}
+
 TEST(NonHolonomicFactor, JacobiansMatchNumeric) {
   std::mt19937 rng(21);
   for (int trial = 0; trial < 10; ++trial) {
     const Eigen::Matrix3d R_v_b = randomRotation(rng).toRotationMatrix();
-    NonHolonomicFactor f(R_v_b, 0.2);
+    NonHolonomicFactor f(R_v_b, 0.2, randomVec(rng, 0.5));  // with a lever-arm term ω × l
     const std::vector<double> pose = poseBlock(randomVec(rng, 100.0), randomRotation(rng));
     const std::vector<double> sb =
         speedBiasBlock(randomVec(rng, 20.0), randomVec(rng, 0.2), randomVec(rng, 0.01));

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "estimator/math/so3.h"
 #include "rtfgo/estimator.h"
@@ -39,6 +40,43 @@ TEST(MountCalibration, IgnoresSlowTurningJumpyAndLongSteps) {
   EXPECT_FALSE(m.observe(Eigen::Vector3d(NAN, 0, 0), v, Eigen::Vector3d::Zero(), 1.0));
   EXPECT_EQ(m.used(), 0);
   EXPECT_TRUE(m.correction().isZero());
+}
+
+// The IMU 0.8 m ahead of the rear axle (vehicle = body frame, FRD): in a turn at rate
+// ω_z it slides sideways by v_y = −ω_z · x_N with x_N = −0.8 m. Noisy turns of both
+// signs and rates (plus straight driving) move the point from its configured 0 there;
+// with the estimate off it stays, and the turns are not used.
+TEST(MountCalibration, FindsTheNonHolonomicPointFromTurns) {
+  const double x_n_true = -0.8;
+  MountCalibration m(Eigen::Matrix3d::Identity(), 60.0, Eigen::Vector3d::Zero(), true, true);
+  MountCalibration off(Eigen::Matrix3d::Identity(), 60.0, Eigen::Vector3d::Zero(), true, false);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.1);  // m/s, a 1 Hz GNSS velocity
+  std::uniform_real_distribution<double> rate(0.12, 0.5);
+  for (int k = 0; k < 200; ++k) {
+    const double w_z = (k % 5 == 4) ? 0.0 : (k % 2 ? 1.0 : -1.0) * rate(rng);
+    const Eigen::Vector3d w(0.0, 0.0, w_z);
+    const Eigen::Vector3d v(10.0, -w_z * x_n_true + noise(rng), noise(rng));  // at mid-interval
+    // The GNSS chord seen from the end of the interval: turned back by half the turn.
+    const Eigen::Vector3d v_end = so3::exp(-0.5 * w) * v;
+    EXPECT_TRUE(m.observe(v_end, v, w, 1.0));
+    EXPECT_EQ(off.observe(v_end, v, w, 1.0), w_z == 0.0);
+  }
+  EXPECT_NEAR(m.pointOffset(), x_n_true, 0.05);
+  EXPECT_NEAR(m.l_b_nhc().x(), x_n_true, 0.05);
+  EXPECT_GE(m.turnsUsed(), 150);
+  // The straight epochs saw the point's velocity: no yaw was invented from the slip.
+  EXPECT_LT(std::abs(m.correction().z()), 0.2 * kDeg);
+  EXPECT_EQ(off.pointOffset(), 0.0);
+  EXPECT_EQ(off.turnsUsed(), 0);
+}
+
+TEST(MountCalibration, PointOffsetIsCapped) {
+  MountCalibration m(Eigen::Matrix3d::Identity(), 10.0, Eigen::Vector3d::Zero(), true, true);
+  const Eigen::Vector3d w(0.0, 0.0, 0.3);
+  const Eigen::Vector3d v(10.0, 3.0, 0.0);  // 10 m of apparent offset
+  for (int k = 0; k < 100; ++k) EXPECT_TRUE(m.observe(so3::exp(-0.5 * w) * v, v, w, 1.0));
+  EXPECT_NEAR(m.pointOffset(), -MountCalibration::kMaxPointOffset_m, 1e-9);
 }
 
 TEST(MountCalibration, CorrectionIsCapped) {
@@ -82,6 +120,8 @@ TEST(MountCalibration, EstimatorRecoversAMisconfiguredMount) {
   EXPECT_NEAR(c.y(), -err.y(), 0.2 * kDeg) << c.transpose() / kDeg;
   EXPECT_LT(std::abs(c.z() + err.z()), std::abs(err.z()) + 0.1 * kDeg) << c.transpose() / kDeg;
   EXPECT_NEAR(c.x(), 0.0, 0.05 * kDeg);
+  // The simulated IMU is the non-holonomic point: the turns must say so.
+  EXPECT_NEAR(est.value()->nhcPoint().norm(), 0.0, 0.15) << est.value()->nhcPoint().transpose();
 }
 
 }  // namespace

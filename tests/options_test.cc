@@ -58,6 +58,8 @@ std::vector<Case> cases() {
       {"nhc_sigma_mps", [](O o) { o.nhc_sigma_mps = 0.2; }, [](O o) { o.nhc_sigma_mps = 0.0; }},
       {"nhc_mount_calibration", [](O o) { o.nhc_mount_calibration = false; }, nullptr},
       {"nhc_mount_time_constant_s", [](O o) { o.nhc_mount_time_constant_s = 30.0; }, [](O o) { o.nhc_mount_time_constant_s = 0.0; }},
+      {"l_b_nhc_m", [](O o) { o.l_b_nhc_m = Eigen::Vector3d(0.0, -0.5, 0.0); }, [](O o) { o.l_b_nhc_m = Eigen::Vector3d(0, 1000.0, 0); }},
+      {"nhc_point_calibration", [](O o) { o.nhc_point_calibration = false; }, nullptr},
       {"lag_s", [](O o) { o.lag_s = kInf; }, [](O o) { o.lag_s = 0.0; }},
       {"smoothing_latency", [](O o) { o.smoothing_latency = 3; }, [](O o) { o.smoothing_latency = -1; }},
       {"max_node_interval_s", [](O o) { o.max_node_interval_s = 0.5; }, [](O o) { o.max_node_interval_s = 0.0; }},

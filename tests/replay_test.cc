@@ -42,10 +42,10 @@ TEST(Replay, RealTimeBridgesTheOutages) {
   std::printf("real time: coast %.2f m (avail %.1f %%), whole %.2f m (avail %.1f %%)\n", coast->rmse_3d_m,
               coast->availability_pct, whole->rmse_3d_m, whole->availability_pct);
   // GNSS-only has no solution at all in the coast windows; peers (EKF, sliding
-  // window) reach 3.1-3.2 m there. Bound with margin over today's ~2.1 m.
+  // window) reach 3.1-3.2 m there. Bound with margin over today's ~1.9 m.
   EXPECT_GT(coast->availability_pct, 85.0);
-  EXPECT_LT(coast->rmse_3d_m, 3.0);
-  EXPECT_LT(whole->rmse_3d_m, 2.0);
+  EXPECT_LT(coast->rmse_3d_m, 2.5);
+  EXPECT_LT(whole->rmse_3d_m, 1.5);
   EXPECT_EQ(r.value().imu_samples, 54858u);
   EXPECT_EQ(r.value().gnss_fixes, 384u);
 }
@@ -64,6 +64,22 @@ TEST(Replay, BatchSmoothsTheOutages) {
   for (const Estimate& e : r.value().outputs) ASSERT_EQ(e.kind, EstimateKind::kFinal);
 }
 
+// --antenna-point puts the antenna at another of dataset.json's points (the shipped
+// car's truth point is its antenna: the same lever arm either way; "imu": none).
+TEST(Replay, AntennaPointOverridesTheLeverArm) {
+  ReplayConfig c = coastConfig();
+  c.antenna_point = "imu";
+  c.lag_s = 1.0;
+  Result<ReplayResult> imu = runReplay(c);
+  ASSERT_TRUE(imu.ok()) << imu.status().toString();
+  EXPECT_TRUE(imu.value().options.l_b_ant_m.isZero());
+  c.antenna_point = "truth_point";
+  Result<ReplayResult> truth = runReplay(c);
+  ASSERT_TRUE(truth.ok()) << truth.status().toString();
+  EXPECT_EQ(truth.value().options.l_b_ant_m, truth.value().options.l_b_out_m);
+  EXPECT_FALSE(truth.value().options.l_b_ant_m.isZero());
+}
+
 TEST(Replay, ErrorsAreReportedNotThrown) {
   ReplayConfig c = coastConfig();
   c.dataset_dir = "/nonexistent/dataset";
@@ -79,6 +95,11 @@ TEST(Replay, ErrorsAreReportedNotThrown) {
   c = coastConfig();
   c.output_point = "nowhere";
   EXPECT_FALSE(runReplay(c).ok());
+  c = coastConfig();
+  c.antenna_point = "nowhere";
+  r = runReplay(c);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("--antenna-point"), std::string::npos);
   // An empty GNSS file: a clear error, no crash.
   const std::string empty = ::testing::TempDir() + "/empty.pos";
   std::ofstream(empty).close();

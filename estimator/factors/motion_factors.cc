@@ -25,10 +25,10 @@ bool ZeroVelocityFactor::Evaluate(double const* const* parameters, double* resid
   return true;
 }
 
-NonHolonomicFactor::NonHolonomicFactor(const Eigen::Matrix3d& R_v_b, double sigma_mps)
-    : P_R_v_b_(R_v_b.bottomRows<2>() / sigma_mps) {
+NonHolonomicFactor::NonHolonomicFactor(const Eigen::Matrix3d& R_v_b, double sigma_mps, const Eigen::Vector3d& u_b_mps)
+    : P_R_v_b_(R_v_b.bottomRows<2>() / sigma_mps), u_b_mps_(u_b_mps) {
   assert(std::isfinite(sigma_mps) && sigma_mps > 0.0);
-  assert(R_v_b.allFinite());
+  assert(R_v_b.allFinite() && u_b_mps.allFinite());
 }
 
 bool NonHolonomicFactor::Evaluate(double const* const* parameters, double* residuals,
@@ -38,7 +38,7 @@ bool NonHolonomicFactor::Evaluate(double const* const* parameters, double* resid
   const Eigen::Matrix3d R_b_w = q_w_b.toRotationMatrix().transpose();
   const Eigen::Vector3d v_b = R_b_w * v_w;
   Eigen::Map<Eigen::Vector2d> r(residuals);
-  r = P_R_v_b_ * v_b;  // [v_v.y, v_v.z] / σ
+  r = P_R_v_b_ * (v_b + u_b_mps_);  // [v_v.y, v_v.z] / σ at the non-holonomic point
   if (jacobians == nullptr) return true;
   if (jacobians[0] != nullptr) {
     Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>> J(jacobians[0]);

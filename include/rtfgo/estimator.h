@@ -87,6 +87,9 @@ class Estimator {
   // Correction the online mount calibration (options.nhc_mount_calibration) applied to
   // options.R_v_b: rotation vector in the vehicle frame, rad (y = pitch, z = yaw).
   Eigen::Vector3d mountCorrection() const;
+  // IMU -> non-holonomic point the NHC uses, body frame, m: options.l_b_nhc_m with its
+  // forward offset refined online when options.nhc_point_calibration is on.
+  Eigen::Vector3d nhcPoint() const;
 
  private:
   explicit Estimator(const EstimatorOptions& options);

@@ -55,6 +55,8 @@ struct EstimatorOptions {
   double nhc_sigma_mps = 0.11;             // lateral/vertical vehicle velocity sigma, m/s
   bool nhc_mount_calibration = true;       // refine R_v_b's pitch/yaw online from the GNSS velocity direction
   double nhc_mount_time_constant_s = 60.0; // low-pass time constant of that refinement (forward driving), s
+  Eigen::Vector3d l_b_nhc_m = Eigen::Vector3d::Zero(); // IMU -> non-holonomic point (rear axle), body frame, m (0 = the IMU)
+  bool nhc_point_calibration = true;       // refine the forward offset of that point online from turns (GNSS lateral velocity vs yaw rate)
 
   // --- smoother ---
   double lag_s = 10.0;                     // marginalization lag, s (inf = batch)

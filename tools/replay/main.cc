@@ -30,6 +30,8 @@ truth.csv, dataset.json) and, with truth present, prints per segment: availabili
   --output-rate HZ       real-time output rate, Hz (default 10)
   --batch                tau max, lag inf, node outputs only (the paper's batch RTFGO)
   --output-point NAME    truth_point (default) | gnss_antenna | imu
+  --antenna-point NAME   where the GNSS antenna is: gnss_antenna (default: dataset.json's lever
+                         arm) | truth_point | imu, for a lever arm the data do not confirm
   --noise-set NAME       IMU noise: 'config' (default) or a dataset.json set, e.g. imu_noise_published
   --out FILE.pos         write the scored trajectory as RTKLIB .pos
   --csv FILE.csv         write it as CSV with covariance, status and latency
@@ -105,6 +107,8 @@ int main(int argc, char** argv) {
       cfg.batch = true;
     } else if (a == "--output-point") {
       cfg.output_point = need("--output-point");
+    } else if (a == "--antenna-point") {
+      cfg.antenna_point = need("--antenna-point");
     } else if (a == "--noise-set") {
       cfg.noise_set = need("--noise-set");
     } else if (a == "--out") {
@@ -165,6 +169,7 @@ int main(int argc, char** argv) {
     j["lever_arm_m"] = {res.lever_arm_m.x(), res.lever_arm_m.y(), res.lever_arm_m.z()};
     const Eigen::Vector3d mount_deg = res.mount_correction_rad * (180.0 / M_PI);
     j["mount_correction_deg"] = {mount_deg.x(), mount_deg.y(), mount_deg.z()};
+    j["nhc_point_m"] = {res.nhc_point_m.x(), res.nhc_point_m.y(), res.nhc_point_m.z()};
     j["outputs"] = res.outputs.size();
     j["wall_time_s"] = res.wall_time_s;
     j["update_ms"] = {{"mean", mean_ms}, {"median", 1e3 * percentile(res.update_times_s, 0.5)},

@@ -31,7 +31,15 @@ Result<EstimatorOptions> buildOptions(const ReplayConfig& c, const io::DatasetIn
     o = over.value();
   }
   // Dataset facts: lever arms, IMU frame, and (on request) its noise figures.
-  o.l_b_ant_m = info.l_b_ant_m;
+  if (c.antenna_point == "gnss_antenna") {
+    o.l_b_ant_m = info.l_b_ant_m;
+  } else if (c.antenna_point == "truth_point") {
+    o.l_b_ant_m = info.l_b_truth_m;
+  } else if (c.antenna_point == "imu") {
+    o.l_b_ant_m.setZero();
+  } else {
+    return Status(StatusCode::kInvalidArgument, "unknown --antenna-point '" + c.antenna_point + "'");
+  }
   o.R_v_b = info.R_v_b;
   if (c.output_point == "truth_point") {
     o.l_b_out_m = info.l_b_truth_m;
@@ -160,6 +168,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   res.resets = static_cast<std::size_t>(n.resets);
   res.lever_arm_m = est.antennaLeverArm();
   res.mount_correction_rad = est.mountCorrection();
+  res.nhc_point_m = est.nhcPoint();
 
   // Score against the truth when the dataset has it.
   Result<std::vector<io::TruthSample>> truth = io::readTruthCsv(c.dataset_dir + "/truth.csv");

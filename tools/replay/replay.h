@@ -25,6 +25,8 @@ struct ReplayConfig {
   double output_rate_hz = 10.0;            // real-time output rate, Hz
   bool batch = false;                      // tau max, lag inf, no propagation outputs
   std::string output_point = "truth_point";// "truth_point", "imu", "gnss_antenna"
+  std::string antenna_point = "gnss_antenna"; // where the GNSS antenna is taken to be: dataset.json's
+                                           // "gnss_antenna" lever arm, or "truth_point" / "imu" when it is doubted
   std::string noise_set = "config";        // "config" or a dataset.json noise set name
 };
 
@@ -36,6 +38,7 @@ struct ReplayResult {
   std::size_t imu_rejected = 0, gnss_rejected = 0, gnss_gated = 0, resets = 0;
   Eigen::Vector3d lever_arm_m = Eigen::Vector3d::Zero();  // antenna lever arm at the end (estimated if enabled), body, m
   Eigen::Vector3d mount_correction_rad = Eigen::Vector3d::Zero();  // R_v_b correction at the end, vehicle frame, rad
+  Eigen::Vector3d nhc_point_m = Eigen::Vector3d::Zero();           // IMU -> NHC point at the end, body frame, m
   double wall_time_s = 0.0;                // estimator only (after loading)
   std::vector<double> update_times_s;      // per GNSS-epoch update (whole update), s
   double build_time_s = 0.0, solve_time_s = 0.0, marginalization_time_s = 0.0;  // sums over updates, s
