@@ -88,6 +88,14 @@ bool ImuBuffer::isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps
   return std::sqrt(sum_w2 / n) < gyro_thr && std::sqrt(var) < accel_thr;
 }
 
+double ImuBuffer::horizontalAccel(TimeNs t_ns, double window_s, const Eigen::Quaterniond& q_w_b,
+                                  const Eigen::Vector3d& b_a, const Eigen::Vector3d& g_w) const {
+  Eigen::Vector3d f_b, w_b;
+  if (!mean(t_ns - secondsToNs(window_s), t_ns, &f_b, &w_b)) return -1.0;
+  const Eigen::Vector3d a_w = q_w_b * (f_b - b_a) + g_w;
+  return a_w.head<2>().norm();
+}
+
 void ImuBuffer::dropBefore(TimeNs t_ns) {
   while (samples_.size() > 1 && samples_[1].t_ns <= t_ns) samples_.pop_front();
 }

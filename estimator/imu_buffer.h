@@ -6,6 +6,8 @@
 
 #include <deque>
 
+#include <Eigen/Geometry>
+
 #include "estimator/preintegration.h"
 #include "rtfgo/status.h"
 #include "rtfgo/types.h"
@@ -40,6 +42,16 @@ class ImuBuffer {
   // noisy IMU at rest is still recognized. False if the window holds too few samples.
   bool isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps, double accel_thr_mps2,
                     double gyro_white_radps_sqrthz = 0.0, double accel_white_mps2_sqrthz = 0.0) const;
+
+  // Horizontal acceleration over [t - window, t] seen through an attitude: the mean
+  // specific force, bias-corrected, rotated to the world and plus gravity,
+  //   a_w = R_w_b (mean f_b - b_a) + g_w   (R_w_b held fixed over the window),
+  // returned as its horizontal (x, y) norm, m/s^2; negative if no sample is inside.
+  // At rest a_w is only the attitude and bias error (g * tilt error + b_a error); a
+  // horizontal acceleration a shows as itself, while |f_b| = sqrt(g^2 + a^2) ~ g + a^2/2g
+  // hardly moves (5 mm/s^2 at a = 0.3 m/s^2), which is why isStationary misses it.
+  double horizontalAccel(TimeNs t_ns, double window_s, const Eigen::Quaterniond& q_w_b, const Eigen::Vector3d& b_a,
+                         const Eigen::Vector3d& g_w) const;
 
   // Drops samples strictly before t, keeping the last one at or before t.
   void dropBefore(TimeNs t_ns);

@@ -2,6 +2,7 @@
 // outliers, outage behaviour, smoothing latency.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -320,6 +321,47 @@ TEST(EstimatorSim, EarthRotationCompensation) {
   std::printf("after 29 s without GNSS: %.3f m uncompensated, %.3f m with Earth-rate compensation\n", plain, comp);
   EXPECT_GT(plain, 1.0);
   EXPECT_LT(comp, 0.5 * plain);
+}
+
+// A smooth pull-away from a stop is as quiet for the IMU as standing: the urban
+// drive at 2.4 m/s ramps 0 -> 2.4 m/s over [76, 84) s (0.3 m/s^2 on average, a
+// quintic smoothstep from zero acceleration), |f| stays within 0.02 m/s^2 of g and
+// the gyro is quiet (straight road). ZUPT must release as the vehicle pulls away: the old detector
+// (quiet IMU + slow state + slow IMU prediction) kept firing once it had pinned the
+// velocity at zero (0.3 m/s^2 is only 0.3 m/s after a 1 s node interval), which
+// biased the along-track velocity by -0.16 m/s on average over [78, 84] s (seeds
+// 1-8; -0.54 m/s for seed 2), against -0.00 m/s now and +0.06 m/s without ZUPT.
+// And ZUPT must still hold the velocity at zero at the end of the stop [66, 76)
+// (without ZUPT the GNSS noise leaves up to 0.3-0.4 m/s there).
+TEST(EstimatorSim, ZuptReleasesOnASmoothPullAway) {
+  double along_sum_mps = 0.0;
+  int n_pull = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    sim::SimOptions so = urbanDrive(seed, 86.0);
+    so.speed_mps = 2.4;
+    const sim::SimData d = sim::simulate(so);
+    EstimatorOptions o = matchedOptions(d);
+    const SimRun r = runSim(d, o);
+    const TimeNs t0 = d.imu.front().t_ns;
+    int n_stop = 0;
+    for (const Estimate& e : r.fused) {
+      const double t = nsToSeconds(e.t_ns - t0);
+      const Eigen::Vector3d v_true = d.truthAt(e.t_ns).v_w;
+      if (t > 71.5 && t < 76.0) {
+        EXPECT_LT(e.v_w.head<2>().norm(), 0.1) << "seed " << seed << " t " << t;
+        ++n_stop;
+      }
+      if (t > 77.5 && t < 84.5) {
+        along_sum_mps += (e.v_w - v_true).dot(v_true.normalized());
+        ++n_pull;
+      }
+    }
+    EXPECT_GE(n_stop, 4) << "seed " << seed;
+  }
+  ASSERT_GE(n_pull, 8 * 6);
+  const double along_mean_mps = along_sum_mps / n_pull;
+  std::printf("mean along-track velocity error while pulling away: %+.3f m/s\n", along_mean_mps);
+  EXPECT_GT(along_mean_mps, -0.08);
 }
 
 }  // namespace
