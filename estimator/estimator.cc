@@ -10,6 +10,7 @@
 
 #include "estimator/geodesy.h"
 #include "estimator/fix_screen.h"
+#include "estimator/gnss_noise_scale.h"
 #include "estimator/imu_buffer.h"
 #include "estimator/initializer.h"
 #include "estimator/mount_calibration.h"
@@ -34,10 +35,11 @@ constexpr int kGateWarmupFixes = 10;
 
 struct Estimator::Impl {
   explicit Impl(const EstimatorOptions& o)
-      : options(o), screen(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
+      : options(o), screen(o), noise_scale(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
 
   EstimatorOptions options;
   FixScreen screen;  // absolute chi^2 gate + fix-to-fix step test (fix_screen.h)
+  GnssNoiseScale noise_scale;  // online receiver-covariance scale (gnss_noise_scale.h); kept across resets
   MountCalibration mount;  // online R_v_b refinement for the NHC (mount_calibration.h)
   std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;  // previous accepted fix (antenna, world)
   LocalFrame frame;
@@ -262,14 +264,21 @@ struct Estimator::Impl {
     }
   }
 
+  // The fix's position covariance in the world frame: receiver × gnss_cov_scale ×
+  // `scale` (the online noise scale, gnss_noise_scale.h), floored per axis.
+  Eigen::Matrix3d fixCovariance(const GnssFix& fix, double scale) const {
+    const Eigen::Matrix3d R = frame.R_w_enuAt(fix.lat_deg, fix.lon_deg);
+    Eigen::Matrix3d C = options.gnss_cov_scale * scale * fix.cov_enu_m2;
+    const double floor2 = options.gnss_min_sigma_m * options.gnss_min_sigma_m;
+    for (int k = 0; k < 3; ++k) C(k, k) = std::max(C(k, k), floor2);
+    return R * C * R.transpose();
+  }
+
   GnssMeasurement measurement(const GnssFix& fix) const {
     GnssMeasurement m;
     m.z_w = frame.toEnu(fix.lat_deg, fix.lon_deg, fix.h_m);
     const Eigen::Matrix3d R = frame.R_w_enuAt(fix.lat_deg, fix.lon_deg);
-    Eigen::Matrix3d C = options.gnss_cov_scale * fix.cov_enu_m2;
-    const double floor2 = options.gnss_min_sigma_m * options.gnss_min_sigma_m;
-    for (int k = 0; k < 3; ++k) C(k, k) = std::max(C(k, k), floor2);
-    m.cov_w_m2 = R * C * R.transpose();
+    m.cov_w_m2 = fixCovariance(fix, noise_scale.scale());
     if (fix.has_velocity) {
       m.has_velocity = true;
       m.z_v_w = R * fix.v_enu_mps;
@@ -406,8 +415,12 @@ struct Estimator::Impl {
     H.block<3, 3>(0, kIdxTheta) = -R_w_b * so3::hat(l_b_ant);
     const Eigen::Vector3d p_ant_pred_w = x_pred.p_w_b + R_w_b * l_b_ant;
     const Eigen::Vector3d nu = m.z_w - p_ant_pred_w;
-    const Eigen::Matrix3d S = H * P_pred * H.transpose() + m.cov_w_m2;
+    const Eigen::Matrix3d HPHt = H * P_pred * H.transpose();
+    const Eigen::Matrix3d S = HPHt + m.cov_w_m2;
     summary.nis = nu.dot(S.ldlt().solve(nu));
+    // The noise scale learns from every screened fix, against the covariance as
+    // configured (m.cov_w_m2 carries the scale learnt from the fixes before).
+    noise_scale.update(fix.t_ns, nu, HPHt, fixCovariance(fix, 1.0));
     const bool gate_on = options.gnss_chi2_gate > 0.0 && fixes_since_start >= kGateWarmupFixes;
     const FixDecision d =
         screen.decide(gate_on ? std::optional<double>(summary.nis) : std::nullopt,

@@ -18,6 +18,7 @@ enum class Rule {
   kNonNegative,    // finite, >= 0
   kFinite,         // any finite value
   kPositiveOrInf,  // > 0, +inf allowed
+  kAtLeastOne,     // finite, >= 1 (a variance factor that never shrinks)
 };
 
 constexpr double kMaxLeverArmM = 100.0;        // |lever arm| above this is a unit error
@@ -67,6 +68,9 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.real("gnss_step_gate", o.gnss_step_gate, "1 (<= 0: off)", Rule::kFinite);
   v.real("gnss_step_sigma_h_m", o.gnss_step_sigma_h_m, "m/sqrt(s)", Rule::kPositive);
   v.real("gnss_step_sigma_u_m", o.gnss_step_sigma_u_m, "m/sqrt(s)", Rule::kPositive);
+  v.real("gnss_noise_scale_time_s", o.gnss_noise_scale_time_s, "s (<= 0: off)", Rule::kFinite);
+  v.real("gnss_noise_scale_max", o.gnss_noise_scale_max, "1", Rule::kAtLeastOne);
+  v.flag("gnss_noise_scale_correlation", o.gnss_noise_scale_correlation);
   v.flag("gnss_velocity", o.gnss_velocity);
   v.real("gnss_velocity_cov_scale", o.gnss_velocity_cov_scale, "1", Rule::kPositive);
   // --- motion constraints ---
@@ -121,6 +125,9 @@ struct Validator {
         break;
       case Rule::kPositiveOrInf:
         if (!(x > 0.0)) fail(name, "must be > 0 or inf (got " + num(x) + ")");
+        break;
+      case Rule::kAtLeastOne:
+        if (!(std::isfinite(x) && x >= 1.0)) fail(name, "must be finite and >= 1 (got " + num(x) + ")");
         break;
     }
   }

@@ -49,6 +49,9 @@ EstimatorOptions allChanged() {
   o.gnss_step_gate = 9.0;
   o.gnss_step_sigma_h_m = 0.7;
   o.gnss_step_sigma_u_m = 1.3;
+  o.gnss_noise_scale_time_s = 25.0;
+  o.gnss_noise_scale_max = 400.0;
+  o.gnss_noise_scale_correlation = true;
   o.gnss_velocity = true;
   o.gnss_velocity_cov_scale = 3.0;
   o.zupt = false;

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <random>
 
 #include "rtfgo/estimator.h"
 #include "tests/sim/simulator.h"
@@ -268,6 +269,41 @@ TEST(EstimatorSim, DriftingReceiverIsRejectedByTheStepTest) {
   EXPECT_GT(maxError(plain), 3.0 * maxError(screened));
   // Clean fixes are not what the step test throws away.
   EXPECT_LE(screened.counters.gnss_gated, drifted + 5);
+}
+
+// A receiver that keeps stating 1 m while its errors grow to 6 m (a street canyon:
+// ~36x optimistic from 40 s on). Taken at its word, fixes fail the chi^2 gate, runs
+// of them re-anchor the window at a noisy fix and the estimate jumps with the
+// receiver. The online noise scale (gnss_noise_scale.h) learns the factor from the
+// innovations and weights the fixes by what they are worth.
+TEST(EstimatorSim, AnOptimisticReceiverIsDownWeighted) {
+  sim::SimOptions so = urbanDrive(23, 150.0);
+  sim::SimData d = sim::simulate(so);
+  const TimeNs t0 = d.imu.front().t_ns;
+  const TimeNs t_bad = t0 + 40 * kNsPerS, after = t0 + 70 * kNsPerS;  // past the learning
+  std::mt19937 rng(29);
+  std::normal_distribution<double> n01;
+  for (GnssFix& f : d.gnss) {
+    if (f.t_ns < t_bad) continue;
+    Eigen::Vector3d p = d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
+    p += Eigen::Vector3d(6.0 * n01(rng), 6.0 * n01(rng), 12.0 * n01(rng));
+    d.frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);  // the reported sd stays 1 m / 2 m
+  }
+  EstimatorOptions o = matchedOptions(d);
+  o.gnss_noise_scale_time_s = 0.0;
+  const SimRun plain = runSim(d, o);
+  o.gnss_noise_scale_time_s = 15.0;
+  const SimRun scaled = runSim(d, o);
+  const double rmse_plain = rmsePosition(d, plain.fused, after), rmse_scaled = rmsePosition(d, scaled.fused, after);
+  std::printf("optimistic receiver (6 m stated as 1 m): RMSE %.2f m plain (%d resets, %d gated), %.2f m with the noise scale (%d resets, %d gated)\n",
+              rmse_plain, static_cast<int>(plain.counters.resets), static_cast<int>(plain.counters.gnss_gated), rmse_scaled,
+              static_cast<int>(scaled.counters.resets), static_cast<int>(scaled.counters.gnss_gated));
+  EXPECT_LT(rmse_scaled, 0.5 * rmse_plain);
+  EXPECT_LT(rmse_scaled, 10.0);  // the receiver: 6 / 6 / 12 m per axis, 14.7 m 3-D
+  EXPECT_LE(scaled.counters.resets, plain.counters.resets);
+  // The reported sigma grows with the learnt factor: the estimate is not overconfident.
+  ASSERT_FALSE(scaled.fused.empty());
+  EXPECT_GT(std::sqrt(scaled.fused.back().cov_p_m2(0, 0)), 1.0);
 }
 
 }  // namespace

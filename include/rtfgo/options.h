@@ -43,6 +43,9 @@ struct EstimatorOptions {
   double gnss_step_gate = 0.0;            // chi^2(3) gate of the fix-to-fix step vs the predicted step (16.27: p=0.999); <=0 off
   double gnss_step_sigma_h_m = 0.4;       // horizontal drift rate of the receiver's error allowed by the step test, m/sqrt(s)
   double gnss_step_sigma_u_m = 0.8;       // vertical drift rate of the receiver's error allowed by the step test, m/sqrt(s)
+  double gnss_noise_scale_time_s = 15.0;  // time constant of the online receiver-covariance scale (estimator/gnss_noise_scale.h), s; <=0 off
+  double gnss_noise_scale_max = 1000.0;   // cap on that scale (a variance factor, >= 1), 1
+  bool gnss_noise_scale_correlation = false; // inflate the excess variance for the receiver's time correlation (batch: yes)
   bool gnss_velocity = false;             // use receiver velocity when present
   double gnss_velocity_cov_scale = 2.0;   // receiver velocity covariance multiplier, 1
 
