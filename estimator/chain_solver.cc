@@ -1,5 +1,6 @@
 #include "estimator/chain_solver.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <cassert>
@@ -34,6 +35,12 @@ constexpr double kMaxExtrapolation = 4.0;
 // First 3-column block of a parameter block inside its node's tangent.
 int firstColBlock(BlockKind kind) { return kind == BlockKind::kPose ? kIdxP / 3 : kIdxV / 3; }
 
+bool isNodeBlock(BlockKind kind) { return kind == BlockKind::kPose || kind == BlockKind::kSpeedBias; }
+
+using GlobalVec = Eigen::Matrix<double, kMaxGlobalSize, 1>;
+using GlobalMat = Eigen::Matrix<double, kMaxGlobalSize, kMaxGlobalSize>;
+using BorderBlock = Eigen::Matrix<double, kN, kMaxGlobalSize>;
+
 }  // namespace
 
 struct ChainSolver::Workspace {
@@ -41,6 +48,17 @@ struct ChainSolver::Workspace {
   std::vector<Mat15> U;  // U[i]: rows of node i, columns of node i+1
   std::vector<Vec15> g;  // gradient
   std::vector<Vec15> delta;
+  // Global blocks (header): offsets in y, the border B (rows of node i, columns of
+  // y), C, g_y, the step δy, and the Schur work space.
+  const std::vector<ChainGlobal>* globals = nullptr;
+  std::vector<int> global_offset;
+  int G = 0;
+  std::vector<BorderBlock> B;
+  GlobalMat C = GlobalMat::Zero();
+  GlobalVec gy = GlobalVec::Zero(), dy = GlobalVec::Zero();
+  std::vector<GlobalVec> y_save;
+  std::vector<Vec15> x1, rhs;
+  std::vector<std::vector<Vec15>> X;
   BlockTridiagonalSolver linear;  // (H + λ diag(H)) δ = −g
   std::vector<Eigen::Matrix<double, kPoseSize, 1>> pose_save;
   std::vector<Eigen::Matrix<double, kSpeedBiasSize, 1>> sb_save;
@@ -59,7 +77,17 @@ struct ChainSolver::Workspace {
     delta.resize(n);
     pose_save.resize(n);
     sb_save.resize(n);
+    if (G > 0) {
+      B.resize(n);
+      x1.resize(n);
+      rhs.resize(n);
+      X.resize(G);
+      for (auto& x : X) x.resize(n);
+    }
   }
+  double* globalData(int k) const { return (*globals)[k].data; }
+  int globalSize(int k) const { return tangentSize((*globals)[k].kind); }
+  bool linearSolve(double lambda);
   bool evaluate(const std::vector<double*>& poses, const std::vector<double*>& sbs,
                 const std::vector<ChainFactor>& factors, double* cost, bool with_normal);
   bool addFactor(const ChainFactor& f, int lo, int m, const double rho[3]);
@@ -79,7 +107,10 @@ bool ChainSolver::Workspace::evaluate(const std::vector<double*>& poses, const s
       D[i].setZero();
       g[i].setZero();
       if (i + 1 < n) U[i].setZero();
+      if (G > 0) B[i].setZero();
     }
+    C.setZero();
+    gy.setZero();
   }
   *cost = 0.0;
   for (const ChainFactor& f : factors) {
@@ -95,10 +126,12 @@ bool ChainSolver::Workspace::evaluate(const std::vector<double*>& poses, const s
     int lo = n;
     for (std::size_t k = 0; k < f.blocks.size(); ++k) {
       const ChainBlock& b = f.blocks[k];
-      params.push_back(b.kind == BlockKind::kPose ? poses[b.node] : sbs[b.node]);
+      params.push_back(b.kind == BlockKind::kPose        ? poses[b.node]
+                       : b.kind == BlockKind::kSpeedBias ? sbs[b.node]
+                                                         : globalData(b.node));
       jac_ptrs.push_back(jac_buf.data() + off);
       off += static_cast<std::size_t>(m * sizes[k]);
-      lo = std::min(lo, b.node);
+      if (isNodeBlock(b.kind)) lo = std::min(lo, b.node);
     }
     if (r.size() < static_cast<std::size_t>(m)) r.resize(m);
     if (!f.cost->Evaluate(params.data(), r.data(), with_normal ? jac_ptrs.data() : nullptr)) return false;
@@ -125,8 +158,13 @@ bool ChainSolver::Workspace::addFactor(const ChainFactor& f, int lo, int m, cons
   }
   // Scatter the ambient row-major Jacobians into the 3x3 grid (tangent columns only).
   bool touched[kColBlocks] = {};
+  bool has_global = false;
   for (std::size_t k = 0; k < f.blocks.size(); ++k) {
     const ChainBlock& b = f.blocks[k];
+    if (!isNodeBlock(b.kind)) {
+      has_global = true;
+      continue;
+    }
     const int stride = sizes[k];
     const int q0 = 5 * (b.node - lo) + firstColBlock(b.kind);
     const int nq = tangentSize(b.kind) / 3;
@@ -163,6 +201,30 @@ bool ChainSolver::Workspace::addFactor(const ChainFactor& f, int lo, int m, cons
       if (nz[a][q]) J[a][q] *= sw;
     }
   }
+  if (has_global) {
+    // Columns of the global blocks, weighted: J̃_y (rows padded to whole 3-blocks).
+    Eigen::Matrix<double, kMaxRows, kMaxGlobalSize> Jy = Eigen::Matrix<double, kMaxRows, kMaxGlobalSize>::Zero();
+    for (std::size_t k = 0; k < f.blocks.size(); ++k) {
+      const ChainBlock& b = f.blocks[k];
+      if (isNodeBlock(b.kind)) continue;
+      const int size = sizes[k], c0 = global_offset[b.node];
+      for (int i = 0; i < m; ++i) {
+        for (int c = 0; c < size; ++c) Jy(i, c0 + c) = sw * jac_ptrs[k][static_cast<std::ptrdiff_t>(i) * size + c];
+      }
+    }
+    if (!Jy.allFinite()) return false;
+    const Eigen::Map<const Eigen::VectorXd> rv(r.data(), m);
+    gy.noalias() += sw * Jy.topRows(m).transpose() * rv;  // ρ' J_yᵀ r
+    C.noalias() += Jy.topRows(m).transpose() * Jy.topRows(m);
+    for (int a = 0; a < nrb; ++a) {
+      for (int q = 0; q < kColBlocks; ++q) {
+        if (nz[a][q]) {
+          B[lo + q / 5].block<3, kMaxGlobalSize>(3 * (q % 5), 0) +=
+              J[a][q].transpose() * Jy.block<3, kMaxGlobalSize>(3 * a, 0);
+        }
+      }
+    }
+  }
   // H += J̃ᵀ J̃ by non-zero 3x3 block pairs (q ≤ p: first node before second).
   for (int a = 0; a < nrb; ++a) {
     for (int q = 0; q < kColBlocks; ++q) {
@@ -187,6 +249,9 @@ bool ChainSolver::Workspace::addFactor(const ChainFactor& f, int lo, int m, cons
 void ChainSolver::Workspace::place(const std::vector<double*>& poses, const std::vector<double*>& sbs,
                                    double alpha) const {
   const PoseManifold manifold;
+  for (int k = 0; k < static_cast<int>(y_save.size()); ++k) {
+    for (int c = 0; c < globalSize(k); ++c) globalData(k)[c] = y_save[k][c] + alpha * dy[global_offset[k] + c];
+  }
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const Vec15 d = alpha * delta[i];
     double plus[kPoseSize];
@@ -221,28 +286,79 @@ double ChainSolver::Workspace::extrapolate(const std::vector<double*>& poses, co
   return cost1;
 }
 
+// (H + λ diag(H)) [δ; δy] = −[g; g_y] (header: Schur complement on the global
+// blocks, C damped like T).
+bool ChainSolver::Workspace::linearSolve(double lambda) {
+  if (G == 0) return linear.solve(D, U, g, lambda, &delta);
+  const int n = static_cast<int>(D.size());
+  if (!linear.solve(D, U, g, lambda, &x1)) return false;  // x₁ = −T⁻¹ g
+  for (int c = 0; c < G; ++c) {
+    for (int i = 0; i < n; ++i) rhs[i] = -B[i].col(c);
+    if (!linear.solve(D, U, rhs, lambda, &X[c])) return false;  // X_c = T⁻¹ B_c
+  }
+  Eigen::MatrixXd S = C.topLeftCorner(G, G);
+  for (int r = 0; r < G; ++r) S(r, r) += lambda * std::max(C(r, r), 1e-12);
+  Eigen::VectorXd b = -gy.head(G);
+  for (int i = 0; i < n; ++i) {
+    for (int r = 0; r < G; ++r) {
+      b[r] -= B[i].col(r).dot(x1[i]);
+      for (int c = 0; c < G; ++c) S(r, c) -= B[i].col(r).dot(X[c][i]);
+    }
+  }
+  const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (S + S.transpose()));
+  if (llt.info() != Eigen::Success) return false;
+  const Eigen::VectorXd y = llt.solve(b);
+  if (!y.allFinite()) return false;
+  dy.setZero();
+  dy.head(G) = y;
+  for (int i = 0; i < n; ++i) {
+    delta[i] = x1[i];
+    for (int c = 0; c < G; ++c) delta[i] -= X[c][i] * y[c];
+  }
+  return true;
+}
+
 ChainSolver::ChainSolver() : ws_(std::make_unique<Workspace>()) {}
 ChainSolver::~ChainSolver() = default;
 
 ChainSolverSummary ChainSolver::solve(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
-                                      const std::vector<ChainFactor>& factors, const ChainSolverOptions& options) {
+                                      const std::vector<ChainFactor>& factors, const ChainSolverOptions& options,
+                                      const std::vector<ChainGlobal>& globals) {
   ChainSolverSummary sum;
   const auto t0 = std::chrono::steady_clock::now();
   const int n = static_cast<int>(poses.size());
+  const int n_globals = static_cast<int>(globals.size());
+  Workspace& ws = *ws_;
+  ws.globals = &globals;
+  ws.global_offset.clear();
+  ws.G = 0;
+  bool ok = true;
+  for (const ChainGlobal& gb : globals) {
+    ok = ok && gb.data != nullptr && !isNodeBlock(gb.kind);
+    ws.global_offset.push_back(ws.G);
+    ws.G += tangentSize(gb.kind);
+  }
   for (const ChainFactor& f : factors) {
     int lo = n, hi = -1;
+    ok = ok && !f.blocks.empty();
     for (const ChainBlock& b : f.blocks) {
-      if (b.node < 0 || b.node >= n || b.kind == BlockKind::kLeverArm) lo = -1;
+      if (!isNodeBlock(b.kind)) {
+        ok = ok && b.node >= 0 && b.node < n_globals && globals[b.node].kind == b.kind;
+        continue;
+      }
+      ok = ok && b.node >= 0 && b.node < n;
       lo = std::min(lo, b.node);
       hi = std::max(hi, b.node);
     }
-    if (f.blocks.empty() || lo < 0 || hi - lo > 1) {
-      sum.termination = "NOT_A_CHAIN";
-      return sum;
-    }
+    ok = ok && hi - lo <= 1;
   }
-  Workspace& ws = *ws_;
+  if (!ok || ws.G > kMaxGlobalSize) {
+    ws.G = 0;
+    sum.termination = "NOT_A_CHAIN";
+    return sum;
+  }
   ws.resize(n);
+  ws.y_save.resize(globals.size());
   double cost = 0.0;
   if (n == 0 || !ws.evaluate(poses, speed_biases, factors, &cost, true)) {
     sum.termination = "FAILURE";
@@ -258,7 +374,7 @@ ChainSolverSummary ChainSolver::solve(const std::vector<double*>& poses, const s
   while (sum.iterations < options.max_iterations) {
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > options.max_time_s) break;
     ++sum.iterations;
-    if (!ws.linear.solve(ws.D, ws.U, ws.g, lambda, &ws.delta)) {
+    if (!ws.linearSolve(lambda)) {
       lambda = std::max(lambda * 10.0, 1e-6);
       continue;
     }
@@ -267,6 +383,7 @@ ChainSolverSummary ChainSolver::solve(const std::vector<double*>& poses, const s
     // window has converged (saves evaluating a step that cannot matter).
     double predicted = 0.0;
     for (int i = 0; i < n; ++i) predicted -= 0.5 * ws.g[i].dot(delta[i]);
+    predicted -= 0.5 * ws.gy.dot(ws.dy);
     if (predicted <= options.function_tolerance * std::max(cost, 1e-12)) {
       sum.termination = "CONVERGENCE";
       break;
@@ -278,9 +395,20 @@ ChainSolverSummary ChainSolver::solve(const std::vector<double*>& poses, const s
       x2 += Eigen::Map<const Eigen::Vector3d>(poses[i]).squaredNorm() +
             Eigen::Map<const Eigen::Matrix<double, kSpeedBiasSize, 1>>(speed_biases[i]).squaredNorm();
     }
+    step2 += ws.dy.squaredNorm();
+    for (int k = 0; k < n_globals; ++k) {
+      x2 += Eigen::Map<const Eigen::VectorXd>(globals[k].data, ws.globalSize(k)).squaredNorm();
+    }
     if (std::sqrt(step2) <= options.parameter_tolerance * (std::sqrt(x2) + options.parameter_tolerance)) {
       sum.termination = "CONVERGENCE";
       break;
+    }
+    for (int k = 0; k < n_globals; ++k) {
+      ws.y_save[k].setZero();
+      for (int c = 0; c < ws.globalSize(k); ++c) {
+        ws.y_save[k][c] = globals[k].data[c];
+        globals[k].data[c] += ws.dy[ws.global_offset[k] + c];
+      }
     }
     for (int i = 0; i < n; ++i) {
       ws.pose_save[i] = Eigen::Map<const Eigen::Matrix<double, kPoseSize, 1>>(poses[i]);
@@ -323,6 +451,9 @@ ChainSolverSummary ChainSolver::solve(const std::vector<double*>& poses, const s
       if (!ws.evaluate(poses, speed_biases, factors, &c, true)) break;  // keep the (valid, better) point
     } else {
       // Reject the step: restore and damp harder.
+      for (int k = 0; k < n_globals; ++k) {
+        for (int c = 0; c < ws.globalSize(k); ++c) globals[k].data[c] = ws.y_save[k][c];
+      }
       for (int i = 0; i < n; ++i) {
         std::copy(ws.pose_save[i].data(), ws.pose_save[i].data() + kPoseSize, poses[i]);
         std::copy(ws.sb_save[i].data(), ws.sb_save[i].data() + kSpeedBiasSize, speed_biases[i]);
@@ -335,9 +466,10 @@ ChainSolverSummary ChainSolver::solve(const std::vector<double*>& poses, const s
 }
 
 ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
-                              const std::vector<ChainFactor>& factors, const ChainSolverOptions& options) {
+                              const std::vector<ChainFactor>& factors, const ChainSolverOptions& options,
+                              const std::vector<ChainGlobal>& globals) {
   ChainSolver solver;
-  return solver.solve(poses, speed_biases, factors, options);
+  return solver.solve(poses, speed_biases, factors, options, globals);
 }
 
 }  // namespace rtfgo

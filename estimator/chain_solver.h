@@ -23,12 +23,19 @@
 // IMU factor has 21 non-zero 3x3 blocks of 30), into buffers kept across
 // solves (ChainSolver).
 //
+// Graph-wide blocks (the online lever arm, the IMU-to-GNSS time offset) touch
+// factors of every node: they border the system, H = [T B; Bᵀ C] with T block
+// tridiagonal and C small (G = their total size, ≤ kMaxGlobalSize), which is
+// solved by the Schur complement on them: X = T⁻¹B and x₁ = −T⁻¹g by G + 1
+// block-tridiagonal solves, S = C − BᵀX, δy = S⁻¹(−g_y − Bᵀx₁), δx = x₁ − Xδy
+// (Golub & Van Loan §4.5 bordered systems), so the solve stays O(n).
+//
 // Why not ceres::Solve: on a 10-node window Ceres spends ~0.5 ms per Solve,
 // mostly in per-call preprocessing (program reduction, ordering, symbolic
 // factorization), for one or two 150x150 block-tridiagonal solves; this
 // solver does the same iterations in a few tens of microseconds. The smoother
-// falls back to Ceres whenever a factor breaks the chain structure (e.g. the
-// graph-wide lever-arm block) or this solver reports an unusable result.
+// falls back to Ceres whenever a factor breaks the chain structure or this
+// solver reports an unusable result.
 #pragma once
 
 #include <ceres/cost_function.h>
@@ -43,9 +50,17 @@
 namespace rtfgo {
 
 struct ChainBlock {
-  int node = 0;                          // index in the window (0 = oldest)
-  BlockKind kind = BlockKind::kPose;     // kPose or kSpeedBias
+  int node = 0;                          // index in the window (0 = oldest); for a global block, index in `globals`
+  BlockKind kind = BlockKind::kPose;     // kPose or kSpeedBias (node blocks); kLeverArm or kTimeOffset (global)
 };
+
+// A graph-wide (Euclidean) parameter block: the lever arm or the time offset.
+struct ChainGlobal {
+  double* data = nullptr;
+  BlockKind kind = BlockKind::kTimeOffset;
+};
+
+constexpr int kMaxGlobalSize = 4;  // total tangent size of the global blocks
 
 struct ChainFactor {
   const ceres::CostFunction* cost = nullptr;  // not owned
@@ -82,7 +97,8 @@ class ChainSolver {
   // (ambient 9) of node i. Returns usable = false (blocks untouched) when a
   // factor is not a chain factor or the first evaluation fails.
   ChainSolverSummary solve(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
-                           const std::vector<ChainFactor>& factors, const ChainSolverOptions& options);
+                           const std::vector<ChainFactor>& factors, const ChainSolverOptions& options,
+                           const std::vector<ChainGlobal>& globals = {});
 
  private:
   struct Workspace;
@@ -91,6 +107,7 @@ class ChainSolver {
 
 // One-shot solve (a temporary ChainSolver).
 ChainSolverSummary solveChain(const std::vector<double*>& poses, const std::vector<double*>& speed_biases,
-                              const std::vector<ChainFactor>& factors, const ChainSolverOptions& options);
+                              const std::vector<ChainFactor>& factors, const ChainSolverOptions& options,
+                              const std::vector<ChainGlobal>& globals = {});
 
 }  // namespace rtfgo

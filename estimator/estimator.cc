@@ -68,7 +68,11 @@ struct Estimator::Impl {
     e.status = status;
     e.kind = kind;
     e.q_w_b = x.q_w_b;
-    e.p_w_b = x.p_w_b + x.q_w_b * options.l_b_out_m;
+    // States live on the IMU clock: the state stamped t is the vehicle at GNSS time
+    // t − t_d, so the position at GNSS time t is t_d later (first order, as in
+    // GnssPositionTimeOffsetFactor; attitude and velocity change by ω t_d and a t_d,
+    // which are not applied).
+    e.p_w_b = x.p_w_b + x.q_w_b * options.l_b_out_m + timeOffset() * x.v_w;
     if (frame.valid()) frame.toLlh(e.p_w_b, &e.lat_deg, &e.lon_deg, &e.h_m);
     e.v_w = x.v_w;
     e.b_a = x.b_a;
@@ -134,6 +138,15 @@ struct Estimator::Impl {
   Eigen::Vector3d earthRateBody() const {
     if (!options.earth_rotation || !smoother || !smoother->initialized()) return Eigen::Vector3d::Zero();
     return smoother->newest().q_w_b.conjugate() * earthRateEnu(frame.lat0_deg());
+  }
+
+  double timeOffset() const { return smoother ? smoother->timeOffset() : options.time_offset_s; }
+
+  // Antenna position the fix of the state's stamp sees (GnssPositionTimeOffsetFactor):
+  // p + R l + t_d (v + R (ω × l)), ω the body rate at the epoch.
+  Eigen::Vector3d antennaAtFix(const NavState& x, const Eigen::Vector3d& w_b) const {
+    const Eigen::Vector3d l = smoother->leverArm();
+    return x.p_w_b + x.q_w_b * l + timeOffset() * (x.v_w + x.q_w_b * w_b.cross(l));
   }
 
   void resetPropagation() {
@@ -241,7 +254,7 @@ struct Estimator::Impl {
     const Eigen::Vector3d w_b = w_mean - x.b_g;
     const Eigen::Vector3d v_ant_w = (z_w - prev->second) / dt_s;
     const Eigen::Vector3d v_b = x.q_w_b.conjugate() * v_ant_w - w_b.cross(smoother->leverArm());
-    if (mount.observe(v_b, x.q_w_b.conjugate() * x.v_w, w_b, dt_s)) {
+    if (mount.observe(v_b, x.q_w_b.conjugate() * x.v_w, w_b, dt_s, timeOffset())) {
       smoother->setVehicleRotation(mount.R_v_b());
       smoother->setNhcPoint(mount.l_b_nhc());
     }
@@ -301,7 +314,6 @@ struct Estimator::Impl {
     Matrix15d P;
     smoother->predict(preintegrate(fix.t_ns), &x, &P);
     x.t_ns = fix.t_ns;
-    x.p_w_b = m.z_w - x.q_w_b * smoother->leverArm();
     double sv = std::max(0.2, std::sqrt(P.block<3, 3>(kIdxV, kIdxV).diagonal().maxCoeff()));
     if (velocity_from_fixes) sv = 5.0;
     if (velocity_from_fixes && recent_fixes.size() >= 2) {
@@ -317,6 +329,7 @@ struct Estimator::Impl {
       x.v_w = m.z_v_w;
       sv = 0.5;
     }
+    x.p_w_b += m.z_w - antennaAtFix(x, m.w_b_radps);  // the fix's antenna position
     Matrix15d P0 = Matrix15d::Zero();
     P0.block<3, 3>(kIdxP, kIdxP) = m.cov_w_m2;
     P0.block<3, 3>(kIdxTheta, kIdxTheta) = P.block<3, 3>(kIdxTheta, kIdxTheta);
@@ -350,7 +363,7 @@ struct Estimator::Impl {
     const GnssMeasurement m = applyFix(fix, out);
     if (smoother && smoother->initialized() && smoother->newestTime() == fix.t_ns) {
       const NavState& x = smoother->newest();
-      screen.remember(fix.t_ns, m.z_w, x.p_w_b + x.q_w_b * smoother->leverArm());
+      screen.remember(fix.t_ns, m.z_w, antennaAtFix(x, m.w_b_radps));
     }
   }
 
@@ -376,6 +389,8 @@ struct Estimator::Impl {
         out->push_back(summary);
         return m;
       }
+      // The initializer places the IMU at the fix; the fix sees the state t_d later.
+      r->x0.p_w_b -= timeOffset() * r->x0.v_w;
       const auto t0 = std::chrono::steady_clock::now();
       smoother->initialize(r->x0, r->P0, true, m);
       fixes_since_start = 1;
@@ -412,8 +427,10 @@ struct Estimator::Impl {
     Eigen::Matrix<double, 3, 15> H = Eigen::Matrix<double, 3, 15>::Zero();
     H.block<3, 3>(0, kIdxP).setIdentity();
     const Eigen::Vector3d l_b_ant = smoother->leverArm();
-    H.block<3, 3>(0, kIdxTheta) = -R_w_b * so3::hat(l_b_ant);
-    const Eigen::Vector3d p_ant_pred_w = x_pred.p_w_b + R_w_b * l_b_ant;
+    const double t_d = timeOffset();
+    H.block<3, 3>(0, kIdxTheta) = -R_w_b * (so3::hat(l_b_ant) + t_d * so3::hat(m.w_b_radps.cross(l_b_ant)));
+    H.block<3, 3>(0, kIdxV) = t_d * Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d p_ant_pred_w = antennaAtFix(x_pred, m.w_b_radps);
     const Eigen::Vector3d nu = m.z_w - p_ant_pred_w;
     const Eigen::Matrix3d HPHt = H * P_pred * H.transpose();
     const Eigen::Matrix3d S = HPHt + m.cov_w_m2;
@@ -603,6 +620,10 @@ Estimator::Counters Estimator::counters() const { return impl_->counters; }
 Eigen::Vector3d Estimator::mountCorrection() const { return impl_->mount.correction(); }
 
 Eigen::Vector3d Estimator::nhcPoint() const { return impl_->mount.l_b_nhc(); }
+
+double Estimator::timeOffset() const {
+  return impl_->smoother ? impl_->smoother->timeOffset() : impl_->options.time_offset_s;
+}
 
 Eigen::Vector3d Estimator::antennaLeverArm() const {
   return impl_->smoother ? impl_->smoother->leverArm() : impl_->options.l_b_ant_m;

@@ -29,13 +29,14 @@ Eigen::Vector3d MountCalibration::l_b_nhc() const {
 }
 
 bool MountCalibration::observe(const Eigen::Vector3d& v_b_gnss_mps, const Eigen::Vector3d& v_b_est_mps,
-                               const Eigen::Vector3d& w_b_radps, double dt_s) {
+                               const Eigen::Vector3d& w_b_radps, double dt_s, double t_offset_s) {
   const Eigen::Vector3d w_v = R_v_b_ * w_b_radps;
   if (!w_v.allFinite() || !v_b_gnss_mps.allFinite() || !(dt_s > 0.0) || dt_s > kMaxStep_s) return false;
   const bool turning = std::abs(w_v.z()) > kMaxRate_radps;
   if (turning && !estimate_point_) return false;
   // In a turn the chord is seen from the midpoint's body frame (header).
-  const Eigen::Vector3d v_b = turning ? Eigen::Vector3d(so3::exp(0.5 * dt_s * w_b_radps) * v_b_gnss_mps) : v_b_gnss_mps;
+  const Eigen::Vector3d v_b =
+      turning ? Eigen::Vector3d(so3::exp((0.5 * dt_s - t_offset_s) * w_b_radps) * v_b_gnss_mps) : v_b_gnss_mps;
   if (!((v_b - v_b_est_mps).norm() <= kMaxDisagreement_mps)) return false;  // a jump of the fixes
   const Eigen::Vector3d v_v = R_v_b_ * v_b;
   if (v_v.x() < kMinSpeed_mps) return false;  // forward motion only

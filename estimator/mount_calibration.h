@@ -23,7 +23,8 @@
 // and v_IMU.y + (ω × r).y = 0 at N). In a turn the GNSS chord points along the heading
 // of the interval's midpoint, R_w_b(t − Δt/2) = R_w_b(t) Exp(−ω Δt/2), not the newest
 // one (at 0.3 rad/s over 1 s that is 8.6°, 1.5 m/s of fake slip at 10 m/s), so
-// turning epochs use v_b(mid) = Exp(ω Δt/2) v_b(t). (Straight epochs keep v_b(t):
+// turning epochs use v_b(mid) = Exp(ω Δt/2) v_b(t) (Δt/2 − t_offset with a GNSS time
+// offset: an 85 ms offset at 10 m/s alone reads as a 0.85 m point offset). (Straight epochs keep v_b(t):
 // there the rotation is < kMaxRate_radps Δt / 2, and on the simulator it turned the
 // weakly observable mount yaw the wrong way, +0.17° in 240 s.) Turning epochs
 // (|ω_v.z| > kMaxRate_radps) give
@@ -53,8 +54,10 @@ class MountCalibration {
   // fixes, not a direction), the mean body rate over the interval (rad/s) and the
   // interval spanned (s).
   // Returns true when it was used.
+  // t_offset_s: the fixes' time offset (IMU stamp − GNSS time, time_offset_s): the
+  // chord is centred Δt/2 − t_offset before the newest state on the IMU clock.
   bool observe(const Eigen::Vector3d& v_b_gnss_mps, const Eigen::Vector3d& v_b_est_mps, const Eigen::Vector3d& w_b_radps,
-               double dt_s);
+               double dt_s, double t_offset_s = 0.0);
 
   const Eigen::Matrix3d& R_v_b() const { return R_v_b_; }
   // IMU -> non-holonomic point in the body frame (configured lateral/vertical parts,

@@ -19,6 +19,7 @@ enum class Rule {
   kFinite,         // any finite value
   kPositiveOrInf,  // > 0, +inf allowed
   kAtLeastOne,     // finite, >= 1 (a variance factor that never shrinks)
+  kWithinOne,      // finite, |x| <= 1
 };
 
 constexpr double kMaxLeverArmM = 100.0;        // |lever arm| above this is a unit error
@@ -58,6 +59,10 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.flag("earth_rotation", o.earth_rotation);
   v.flag("estimate_lever_arm", o.estimate_lever_arm);
   v.real("lever_arm_sigma_m", o.lever_arm_sigma_m, "m", Rule::kPositive);
+  v.real("time_offset_s", o.time_offset_s, "s, IMU stamp - GNSS time", Rule::kWithinOne);
+  v.flag("estimate_time_offset", o.estimate_time_offset);
+  v.real("time_offset_sigma_s", o.time_offset_sigma_s, "s", Rule::kPositive);
+  v.real("time_offset_rw_s_sqrts", o.time_offset_rw_s_sqrts, "s/sqrt(s), 0 = constant", Rule::kNonNegative);
   // --- GNSS position factor ---
   v.real("gnss_cov_scale", o.gnss_cov_scale, "1", Rule::kPositive);
   v.real("gnss_min_sigma_m", o.gnss_min_sigma_m, "m", Rule::kNonNegative);
@@ -128,6 +133,9 @@ struct Validator {
         break;
       case Rule::kAtLeastOne:
         if (!(std::isfinite(x) && x >= 1.0)) fail(name, "must be finite and >= 1 (got " + num(x) + ")");
+        break;
+      case Rule::kWithinOne:
+        if (!(std::isfinite(x) && std::abs(x) <= 1.0)) fail(name, "must be finite with |x| <= 1 (got " + num(x) + ")");
         break;
     }
   }

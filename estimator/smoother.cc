@@ -27,11 +27,15 @@ struct FixedLagSmoother::Node {
   double pose[kPoseSize];
   double sb[kSpeedBiasSize];
   double lever[kLeverArmSize];  // the lever-arm node only (kLeverArmStateId)
+  double td[kTimeOffsetSize];   // the time-offset node only (kTimeOffsetStateId)
   NavState x_cache;  // pose/sb as a value, refreshed after each solve
   Matrix15d P = Matrix15d::Identity();
   bool smoothed_released = false;
   double* data(BlockKind kind) {
-    return kind == BlockKind::kPose ? pose : kind == BlockKind::kSpeedBias ? sb : lever;
+    return kind == BlockKind::kPose        ? pose
+           : kind == BlockKind::kSpeedBias ? sb
+           : kind == BlockKind::kLeverArm  ? lever
+                                           : td;
   }
   void sync() {
     x_cache.fromBlocks(pose, sb);
@@ -54,6 +58,8 @@ namespace {
 
 // Explicit state id of the graph-wide lever-arm block (node ids count from 0).
 constexpr std::int64_t kLeverArmStateId = -2;
+// ... and of the graph-wide IMU-to-GNSS time-offset block.
+constexpr std::int64_t kTimeOffsetStateId = -3;
 
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) {
@@ -92,10 +98,51 @@ bool transitionJacobians(const ImuFactor& imu, const BiasRandomWalkFactor& bias,
 
 Matrix15d symmetrize(const Matrix15d& P) { return 0.5 * (P + P.transpose()); }
 
+// Adds the variance q (s²) to the time-offset column `c` of a marginalization prior
+// r = J δx + r0 (information H = JᵀJ, b = Jᵀr0, mean −H⁺b): the random walk of
+// t_d over the marginalized interval. In information form (Woodbury, valid for a
+// singular H): H' = H − h hᵀ/(h_c + 1/q), b' = b − h b_c/(h_c + 1/q), h = H e_c,
+// which keeps the mean; then J', r0' from H' = D⁻¹ V S Vᵀ D⁻¹ (Jacobi-scaled
+// eigen-decomposition, as in marginalization.cc): J' = S^½ Vᵀ D⁻¹, r0' = S^-½ Vᵀ D b'.
+bool inflateColumn(Eigen::MatrixXd* J, Eigen::VectorXd* r0, int c, double q) {
+  const Eigen::MatrixXd H = J->transpose() * *J;
+  const Eigen::VectorXd b = J->transpose() * *r0;
+  const Eigen::VectorXd h = H.col(c);
+  const double den = H(c, c) + 1.0 / q;
+  const Eigen::MatrixXd H1 = H - h * h.transpose() / den;
+  const Eigen::VectorXd b1 = b - h * (b[c] / den);
+  const Eigen::VectorXd d = H1.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(d.asDiagonal() * H1 * d.asDiagonal());
+  if (es.info() != Eigen::Success) return false;
+  const Eigen::VectorXd& s = es.eigenvalues();
+  const double s_max = s.maxCoeff();
+  std::vector<int> keep;
+  for (int i = static_cast<int>(s.size()) - 1; i >= 0; --i) {
+    if (s_max > 0.0 && s[i] > kMarginalizationEigenEps * s_max) keep.push_back(i);
+  }
+  Eigen::MatrixXd J1(keep.size(), H.cols());
+  Eigen::VectorXd r1(keep.size());
+  const Eigen::VectorXd Db = d.cwiseProduct(b1);
+  for (std::size_t row = 0; row < keep.size(); ++row) {
+    const auto v = es.eigenvectors().col(keep[row]);
+    const double sqrt_s = std::sqrt(s[keep[row]]);
+    J1.row(static_cast<Eigen::Index>(row)) = sqrt_s * v.cwiseQuotient(d).transpose();
+    r1[static_cast<Eigen::Index>(row)] = v.dot(Db) / sqrt_s;
+  }
+  if (!J1.allFinite() || !r1.allFinite()) return false;
+  *J = std::move(J1);
+  *r0 = std::move(r1);
+  return true;
+}
+
 }  // namespace
 
 FixedLagSmoother::FixedLagSmoother(const EstimatorOptions& options, const Eigen::Vector3d& g_w)
-    : options_(options), g_w_(g_w), lever_estimate_(options.l_b_ant_m), chain_solver_(std::make_unique<ChainSolver>()) {
+    : options_(options),
+      g_w_(g_w),
+      lever_estimate_(options.l_b_ant_m),
+      time_offset_estimate_(options.time_offset_s),
+      chain_solver_(std::make_unique<ChainSolver>()) {
   problem_options_.enable_fast_removal = true;
   problem_options_.manifold_ownership = ceres::TAKE_OWNERSHIP;
   clear();
@@ -112,14 +159,18 @@ Eigen::Vector3d FixedLagSmoother::leverArm() const {
   return lever_ ? Eigen::Vector3d(Eigen::Map<const Eigen::Vector3d>(lever_->lever)) : lever_estimate_;
 }
 
+double FixedLagSmoother::timeOffset() const { return time_offset_ ? time_offset_->td[0] : time_offset_estimate_; }
+
 void FixedLagSmoother::clear() {
-  // The lever arm estimate survives a reset (it is a property of the vehicle);
-  // its graph block and prior are rebuilt by initialize().
+  // The lever arm and time offset estimates survive a reset (properties of the
+  // vehicle and its logger); their graph blocks and priors are rebuilt by initialize().
   lever_estimate_ = leverArm();
+  time_offset_estimate_ = timeOffset();
   factors_.clear();
   problem_ = std::make_unique<ceres::Problem>(problem_options_);
   nodes_.clear();
   lever_.reset();
+  time_offset_.reset();
   gnss_epochs_ = 0;
 }
 
@@ -163,6 +214,18 @@ void FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool 
     addFactor(new LinearPriorFactor({BlockKind::kLeverArm}, {Eigen::VectorXd(options_.l_b_ant_m)},
                                     Eigen::Matrix3d::Identity() / options_.lever_arm_sigma_m, Eigen::VectorXd::Zero(3)),
               nullptr, {{lever_.get(), BlockKind::kLeverArm}});
+  }
+  if (options_.estimate_time_offset) {
+    // One time-offset block for the whole graph, prior time_offset_s ± time_offset_sigma_s
+    // (never marginalized, like the lever arm).
+    time_offset_ = std::make_unique<Node>();
+    time_offset_->id = kTimeOffsetStateId;
+    time_offset_->td[0] = time_offset_estimate_;
+    problem_->AddParameterBlock(time_offset_->td, kTimeOffsetSize);
+    addFactor(new LinearPriorFactor({BlockKind::kTimeOffset}, {Eigen::VectorXd::Constant(1, options_.time_offset_s)},
+                                    Eigen::MatrixXd::Constant(1, 1, 1.0 / options_.time_offset_sigma_s),
+                                    Eigen::VectorXd::Zero(1)),
+              nullptr, {{time_offset_.get(), BlockKind::kTimeOffset}});
   }
   // Prior: r = L⁻¹ (x ⊟ x0) with P0 = L Lᵀ, so rᵀr = δxᵀ P0⁻¹ δx.
   const Eigen::LLT<Eigen::MatrixXd> llt(n->P);
@@ -212,16 +275,25 @@ void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurem
     if (options_.gnss_loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options_.gnss_loss_scale);
     if (options_.gnss_loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options_.gnss_loss_scale);
     const Eigen::Vector3d l_b_ant = leverArm();
-    if (lever_) {
+    const double t_d = timeOffset();
+    if (time_offset_ || t_d != 0.0) {
+      std::vector<std::pair<Node*, BlockKind>> blocks = {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}};
+      if (time_offset_) blocks.emplace_back(time_offset_.get(), BlockKind::kTimeOffset);
+      if (lever_) blocks.emplace_back(lever_.get(), BlockKind::kLeverArm);
+      addFactor(new GnssPositionTimeOffsetFactor(gnss->z_w, gnss->cov_w_m2, gnss->w_b_radps, time_offset_ != nullptr,
+                                                 t_d, lever_ != nullptr, l_b_ant),
+                loss, std::move(blocks));
+    } else if (lever_) {
       addFactor(new GnssPositionLeverFactor(gnss->z_w, gnss->cov_w_m2), loss,
                 {{n, BlockKind::kPose}, {lever_.get(), BlockKind::kLeverArm}});
     } else {
       addFactor(new GnssPositionFactor(gnss->z_w, gnss->cov_w_m2, l_b_ant), loss, {{n, BlockKind::kPose}});
     }
-    // (The filter covariance treats the lever arm as known.)
+    // (The filter covariance treats the lever arm and the time offset as known.)
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(3, 15);
     H.block<3, 3>(0, kIdxP) = Eigen::Matrix3d::Identity();
-    H.block<3, 3>(0, kIdxTheta) = -R_w_b * so3::hat(l_b_ant);
+    H.block<3, 3>(0, kIdxTheta) = -R_w_b * (so3::hat(l_b_ant) + t_d * so3::hat(gnss->w_b_radps.cross(l_b_ant)));
+    H.block<3, 3>(0, kIdxV) = t_d * Eigen::Matrix3d::Identity();
     kalmanUpdate(n, H, gnss->cov_w_m2);
     if (options_.gnss_velocity && gnss->has_velocity) {
       addFactor(new GnssVelocityFactor(gnss->z_v_w, gnss->cov_v_w, l_b_ant, gnss->w_b_radps),
@@ -319,15 +391,23 @@ void FixedLagSmoother::reintegrateIfNeeded() {
 }
 
 bool FixedLagSmoother::solve(UpdateSummary* summary) {
-  if (options_.chain_solver && !lever_) {
-    // The window is a chain (chain_solver.h): solve it directly; Ceres below
-    // is the fallback (and the solver when the lever-arm block is estimated).
+  if (options_.chain_solver) {
+    // The window is a chain (chain_solver.h), bordered by the graph-wide lever-arm
+    // and time-offset blocks when they are estimated: solve it directly; Ceres
+    // below is the fallback.
     chain_poses_.clear();
     chain_sbs_.clear();
+    chain_globals_.clear();
     for (std::size_t i = 0; i < nodes_.size(); ++i) {
       nodes_[i]->slot = static_cast<int>(i);
       chain_poses_.push_back(nodes_[i]->pose);
       chain_sbs_.push_back(nodes_[i]->sb);
+    }
+    for (Node* gb : {lever_.get(), time_offset_.get()}) {
+      if (gb == nullptr) continue;
+      const BlockKind kind = gb == lever_.get() ? BlockKind::kLeverArm : BlockKind::kTimeOffset;
+      gb->slot = static_cast<int>(chain_globals_.size());  // global block index (ChainBlock::node)
+      chain_globals_.push_back(ChainGlobal{gb->data(kind), kind});
     }
     // Reuse the ChainFactor entries (and their block vectors' capacity).
     chain_factors_.resize(factors_.size());
@@ -345,7 +425,7 @@ bool FixedLagSmoother::solve(UpdateSummary* summary) {
     co.max_iterations = options_.max_iterations;
     co.function_tolerance = options_.solver_function_tolerance;
     co.max_time_s = options_.max_solve_time_s;
-    const ChainSolverSummary cs = chain_solver_->solve(chain_poses_, chain_sbs_, chain_factors_, co);
+    const ChainSolverSummary cs = chain_solver_->solve(chain_poses_, chain_sbs_, chain_factors_, co, chain_globals_);
     if (cs.usable) {
       summary->iterations = cs.iterations;
       summary->initial_cost = cs.initial_cost;
@@ -407,6 +487,21 @@ void FixedLagSmoother::marginalizeOldest(UpdateSummary* summary) {
     factors.push_back(std::move(f));
   }
   Result<LinearPrior> prior = marginalize(blocks, factors);
+  if (prior.ok() && time_offset_ && options_.time_offset_rw_s_sqrts > 0.0 && nodes_.size() > 1) {
+    // The time offset may drift (logger buffering, IMU clock vs GPS time): what the
+    // window has learnt about it from the node leaving it is aged by the random walk
+    // over that node's interval, q = σ_rw² Δt (the block itself is never marginalized).
+    const double q = options_.time_offset_rw_s_sqrts * options_.time_offset_rw_s_sqrts *
+                     nsToSeconds(nodes_[1]->t_ns - k->t_ns);
+    int col = 0;
+    for (std::size_t i = 0; i < prior->kept.size(); ++i) {
+      if (prior->kinds[i] == BlockKind::kTimeOffset) {
+        if (q > 0.0 && prior->J.rows() > 0) inflateColumn(&prior->J, &prior->r0, col, q);
+        break;
+      }
+      col += tangentSize(prior->kinds[i]);
+    }
+  }
 
   // Release k, then remove it (Ceres removes and deletes its residual blocks).
   k->sync();
@@ -429,6 +524,7 @@ void FixedLagSmoother::marginalizeOldest(UpdateSummary* summary) {
     std::vector<std::pair<Node*, BlockKind>> kept;
     for (int idx : prior->kept) {
       if (lever_ && blocks[idx].state_id == lever_->id) kept.emplace_back(lever_.get(), blocks[idx].kind);
+      if (time_offset_ && blocks[idx].state_id == time_offset_->id) kept.emplace_back(time_offset_.get(), blocks[idx].kind);
       for (auto& n : nodes_) {
         if (n->id == blocks[idx].state_id) kept.emplace_back(n.get(), blocks[idx].kind);
       }

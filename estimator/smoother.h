@@ -99,6 +99,10 @@ class FixedLagSmoother {
   // The antenna lever arm in use: the online estimate when estimate_lever_arm
   // is on (after the last solve), else options.l_b_ant_m. Body frame, m.
   Eigen::Vector3d leverArm() const;
+  // The IMU-to-GNSS time offset in use (IMU stamp minus GNSS time of the same
+  // instant, s): the online estimate when estimate_time_offset is on, else
+  // options.time_offset_s (GnssPositionTimeOffsetFactor).
+  double timeOffset() const;
   // Body -> vehicle rotation for the NHC of the nodes added from now on (the online
   // mount calibration refines it; factors already in the window keep theirs).
   void setVehicleRotation(const Eigen::Matrix3d& R_v_b) { options_.R_v_b = R_v_b; }
@@ -127,6 +131,8 @@ class FixedLagSmoother {
   std::deque<std::unique_ptr<Node>> nodes_;
   std::unique_ptr<Node> lever_;     // lever-arm block holder (estimate_lever_arm), not a window node
   Eigen::Vector3d lever_estimate_;  // kept across clear()
+  std::unique_ptr<Node> time_offset_;  // time-offset block holder (estimate_time_offset), not a window node
+  double time_offset_estimate_;        // kept across clear(), s
   std::vector<std::unique_ptr<FactorRecord>> factors_;
   std::int64_t next_id_ = 0;
   int gnss_epochs_ = 0;  // GNSS epochs seen since initialize()
@@ -135,6 +141,7 @@ class FixedLagSmoother {
   std::unique_ptr<ChainSolver> chain_solver_;
   std::vector<ChainFactor> chain_factors_;
   std::vector<double*> chain_poses_, chain_sbs_;
+  std::vector<ChainGlobal> chain_globals_;
 };
 
 }  // namespace rtfgo

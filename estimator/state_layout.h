@@ -21,6 +21,7 @@ constexpr int kPoseSize = 7;         // ambient parameters of a pose block
 constexpr int kPoseTangentSize = 6;  // tangent dimension of a pose block
 constexpr int kSpeedBiasSize = 9;    // v_w, b_a, b_g
 constexpr int kLeverArmSize = 3;     // l_b_ant (antenna lever arm, body frame, m), when estimated online
+constexpr int kTimeOffsetSize = 1;   // t_d (IMU stamp minus GNSS time of the same instant, s), when estimated online
 constexpr int kStateTangentSize = 15;
 
 // Offsets inside the 15-dim node error state.

@@ -40,6 +40,10 @@ EstimatorOptions allChanged() {
   o.earth_rotation = true;
   o.estimate_lever_arm = true;
   o.lever_arm_sigma_m = 0.2;
+  o.time_offset_s = -0.085;
+  o.estimate_time_offset = !o.estimate_time_offset;
+  o.time_offset_sigma_s = 0.03;
+  o.time_offset_rw_s_sqrts = 0.002;
   o.gnss_cov_scale = 1.5;
   o.gnss_min_sigma_m = 0.1;
   o.gnss_loss = RobustLoss::kCauchy;

@@ -127,10 +127,17 @@ void checkAccuracy(const DatasetReport& d) {
     EXPECT_TRUE(std::isfinite(row[rmse].number)) << seg << " " << method;
     EXPECT_GT(row[avail].number, 0.0) << seg << " " << method;
     if (seg == "coast" && method.rfind("batch", 0) == 0) batch_coast = row[rmse].number;
-    if (seg == "coast" && method.rfind("real time", 0) == 0) rt_coast = row[rmse].number;
   }
   // The coast windows are where the GNSS is out: smoothing over both ends of an
-  // outage must beat propagating forward from its start.
+  // outage must beat propagating forward from its start through the whole outage,
+  // i.e. the real-time run with the 15 s cap (the accuracy table's real-time row has
+  // the default 4 s cap and scores only the first seconds of each outage).
+  const Table* sweep = findTable(d, "propagation_sweep");
+  ASSERT_NE(sweep, nullptr);
+  const int rt_rmse = column(*sweep, "3D RMSE coast [m]");
+  ASSERT_GE(rt_rmse, 0);
+  ASSERT_FALSE(sweep->rows.empty());
+  rt_coast = sweep->rows.back()[rt_rmse].number;  // cap 15 s
   EXPECT_LE(batch_coast, rt_coast);
   EXPECT_LT(rt_coast, 5.0);  // and neither diverges
 }

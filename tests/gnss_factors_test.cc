@@ -100,6 +100,55 @@ TEST(GnssPositionLeverFactor, JacobiansMatchNumericAndEqualsFixedLeverFactor) {
   }
 }
 
+TEST(GnssPositionTimeOffsetFactor, JacobiansMatchNumericInEveryBlockLayout) {
+  std::mt19937 rng(14);
+  for (int trial = 0; trial < 10; ++trial) {
+    const std::vector<double> pose = randomPose(rng), sb = randomSpeedBias(rng);
+    const Eigen::Vector3d z = randomVec(rng, 50.0), l = randomVec(rng, 2.0), w = randomVec(rng, 0.5);
+    const Eigen::Matrix3d cov = randomSpd(rng, 0.5);
+    const double t_d = 0.2 * randomVec(rng, 1.0).x();
+    const std::vector<double> td_block = {t_d}, l_block = {l.x(), l.y(), l.z()};
+    // Fixed t_d and lever arm: [pose, speed_bias].
+    expectJacobiansMatch(GnssPositionTimeOffsetFactor(z, cov, w, false, t_d, false, l), {pose, sb}, {true, false}, 1e-7);
+    // Estimated t_d: [pose, speed_bias, t_d].
+    expectJacobiansMatch(GnssPositionTimeOffsetFactor(z, cov, w, true, 0.0, false, l), {pose, sb, td_block},
+                         {true, false, false}, 1e-7);
+    // Estimated t_d and lever arm: [pose, speed_bias, t_d, l].
+    expectJacobiansMatch(GnssPositionTimeOffsetFactor(z, cov, w, true, 0.0, true, Eigen::Vector3d::Zero()),
+                         {pose, sb, td_block, l_block}, {true, false, false, false}, 1e-7);
+    // Fixed t_d, estimated lever arm: [pose, speed_bias, l].
+    expectJacobiansMatch(GnssPositionTimeOffsetFactor(z, cov, w, false, t_d, true, Eigen::Vector3d::Zero()),
+                         {pose, sb, l_block}, {true, false, false}, 1e-7);
+  }
+}
+
+TEST(GnssPositionTimeOffsetFactor, ResidualByHandAndZeroOffsetEqualsPositionFactor) {
+  // Identity attitude, v = 10 m/s east, yaw rate 1 rad/s, lever arm 1 m forward (x):
+  // v_ant = v + ω × l = (10, 1, 0); with t_d = 0.1 s the fix sees the antenna at
+  // p + l + t_d v_ant = (1, 0, 0) + (1, 0.1, 0).
+  const std::vector<double> pose = {0, 0, 0, 0, 0, 0, 1};
+  std::vector<double> sb(9, 0.0);
+  sb[0] = 10.0;
+  const Eigen::Vector3d l(1.0, 0.0, 0.0), w(0.0, 0.0, 1.0);
+  const Eigen::Matrix3d cov = 0.25 * Eigen::Matrix3d::Identity();  // σ = 0.5 m
+  const GnssPositionTimeOffsetFactor f(Eigen::Vector3d(2.0, 0.1, 0.0), cov, w, false, 0.1, false, l);
+  EXPECT_LT(evalResidual(f, {pose, sb}).norm(), 1e-12);
+  const GnssPositionTimeOffsetFactor g(Eigen::Vector3d(1.0, 0.0, 0.0), cov, w, true, 0.0, false, l);
+  const Eigen::VectorXd r = evalResidual(g, {pose, sb, {0.1}});  // e = (1, 0.1, 0) → r = e / 0.5
+  EXPECT_NEAR(r[0], 2.0, 1e-12);
+  EXPECT_NEAR(r[1], 0.2, 1e-12);
+  EXPECT_NEAR(r[2], 0.0, 1e-12);
+  // t_d = 0: the plain position factor, whatever the velocity.
+  std::mt19937 rng(15);
+  for (int trial = 0; trial < 5; ++trial) {
+    const std::vector<double> p = randomPose(rng), b = randomSpeedBias(rng);
+    const Eigen::Vector3d z = randomVec(rng, 50.0), la = randomVec(rng, 2.0);
+    const Eigen::Matrix3d c = randomSpd(rng, 0.5);
+    const GnssPositionTimeOffsetFactor h(z, c, randomVec(rng, 0.5), false, 0.0, false, la);
+    EXPECT_LT((evalResidual(h, {p, b}) - evalResidual(GnssPositionFactor(z, c, la), {p})).norm(), 1e-12);
+  }
+}
+
 TEST(GnssPositionFactor, CreateRejectsBadData) {
   const Eigen::Vector3d z(1, 2, 3), l(0.1, 0, 0);
   EXPECT_TRUE(GnssPositionFactor::create(z, Eigen::Matrix3d::Identity(), l).ok());

@@ -61,6 +61,7 @@ TEST(LeverArm, OnlineEstimateRecoversHorizontalLeverArm) {
   o.R_v_b = d.R_v_b;
   o.gnss_cov_scale = 1.0;
   o.nhc = false;
+  o.estimate_time_offset = false;  // t_d v mimics a forward lever arm (config/README.md): one at a time
   o.l_b_ant_m = Eigen::Vector3d(0.0, 0.0, 0.3);  // configured: 1 m off horizontally
   o.lever_arm_sigma_m = 1.0;
 
@@ -88,6 +89,7 @@ TEST(LeverArm, CorrectLeverArmStaysPut) {
   o.R_v_b = d.R_v_b;
   o.gnss_cov_scale = 1.0;
   o.nhc = false;
+  o.estimate_time_offset = false;  // t_d v mimics a forward lever arm (config/README.md): one at a time
   o.l_b_ant_m = so.l_b_ant;
   o.estimate_lever_arm = true;
   const LeverRun r = run(d, o);

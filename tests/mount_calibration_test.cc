@@ -109,6 +109,7 @@ TEST(MountCalibration, EstimatorRecoversAMisconfiguredMount) {
   o.nhc = true;
   o.nhc_mount_calibration = true;
   o.nhc_mount_time_constant_s = 30.0;
+  o.nhc_point_calibration = true;
   auto est = Estimator::create(o);
   ASSERT_TRUE(est.ok());
   std::size_t g = 0;

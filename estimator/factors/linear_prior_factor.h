@@ -23,10 +23,13 @@ namespace rtfgo {
 
 // pose: ambient 7 / tangent 6; speed-bias: 9 / 9; lever arm (the antenna
 // lever arm l_b_ant when estimated online, one block for the whole graph): 3 / 3.
-enum class BlockKind { kPose, kSpeedBias, kLeverArm };
+enum class BlockKind { kPose, kSpeedBias, kLeverArm, kTimeOffset };
 
 constexpr int ambientSize(BlockKind kind) {
-  return kind == BlockKind::kPose ? kPoseSize : kind == BlockKind::kSpeedBias ? kSpeedBiasSize : kLeverArmSize;
+  return kind == BlockKind::kPose        ? kPoseSize
+         : kind == BlockKind::kSpeedBias ? kSpeedBiasSize
+         : kind == BlockKind::kLeverArm  ? kLeverArmSize
+                                         : kTimeOffsetSize;
 }
 constexpr int tangentSize(BlockKind kind) {
   return kind == BlockKind::kPose ? kPoseTangentSize : ambientSize(kind);

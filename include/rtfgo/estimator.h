@@ -84,6 +84,10 @@ class Estimator {
   // The antenna lever arm in use, body frame, m: the online estimate with
   // options.estimate_lever_arm, else options.l_b_ant_m.
   Eigen::Vector3d antennaLeverArm() const;
+  // The IMU-to-GNSS time offset in use (IMU stamp minus GNSS time of the same
+  // instant), s: the online estimate with options.estimate_time_offset, else
+  // options.time_offset_s.
+  double timeOffset() const;
   // Correction the online mount calibration (options.nhc_mount_calibration) applied to
   // options.R_v_b: rotation vector in the vehicle frame, rad (y = pitch, z = yaw).
   Eigen::Vector3d mountCorrection() const;

@@ -32,6 +32,10 @@ struct EstimatorOptions {
   bool earth_rotation = false;            // compensate Earth rotation in preintegration
   bool estimate_lever_arm = false;        // estimate l_b_ant_m online (one block; prior l_b_ant_m +- lever_arm_sigma_m)
   double lever_arm_sigma_m = 0.5;         // per-axis prior sigma of the estimated lever arm, m
+  double time_offset_s = 0.0;             // IMU-to-GNSS time offset t_d: IMU stamp minus GNSS time of the same instant, s (|t_d| <= 1)
+  bool estimate_time_offset = true;       // estimate t_d online (one block; prior time_offset_s +- time_offset_sigma_s)
+  double time_offset_sigma_s = 0.1;       // prior sigma of the estimated time offset, s
+  double time_offset_rw_s_sqrts = 0.1;    // random walk of the estimated time offset (fixed-lag forgetting), s/sqrt(s); 0 = constant
 
   // --- GNSS position factor ---
   double gnss_cov_scale = 2.0;            // receiver covariance multiplier (paper: x2), 1
@@ -59,7 +63,7 @@ struct EstimatorOptions {
   bool nhc_mount_calibration = true;       // refine R_v_b's pitch/yaw online from the GNSS velocity direction
   double nhc_mount_time_constant_s = 60.0; // low-pass time constant of that refinement (forward driving), s
   Eigen::Vector3d l_b_nhc_m = Eigen::Vector3d::Zero(); // IMU -> non-holonomic point (rear axle), body frame, m (0 = the IMU)
-  bool nhc_point_calibration = true;       // refine the forward offset of that point online from turns (GNSS lateral velocity vs yaw rate)
+  bool nhc_point_calibration = false;      // refine the forward offset of that point online from turns (GNSS lateral velocity vs yaw rate)
 
   // --- smoother ---
   double lag_s = 10.0;                     // marginalization lag, s (inf = batch)

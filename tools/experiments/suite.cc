@@ -15,7 +15,8 @@ std::vector<Ablation> allAblations() {
       {"nhc_off", "no non-holonomic constraint", R"({"nhc": false})"},
       {"gnss_velocity_on", "receiver velocity factors (where the input has velocity)", R"({"gnss_velocity": true})"},
       {"mount_calibration_off", "no online NHC mount (pitch/yaw) calibration", R"({"nhc_mount_calibration": false})"},
-      {"nhc_point_off", "NHC at the IMU: no online non-holonomic point (rear axle) estimate", R"({"nhc_point_calibration": false})"},
+      {"nhc_point_on", "online non-holonomic point (rear axle) estimate from turns", R"({"nhc_point_calibration": true})"},
+      {"time_offset_off", "no online IMU-to-GNSS time offset estimate", R"({"estimate_time_offset": false})"},
       {"noise_scale_off", "no online estimate of the receiver's covariance understatement", R"({"gnss_noise_scale_time_s": 0.0})"},
       {"step_test_on", "fix-to-fix step test of the GNSS (gnss_step_gate 16.27)", R"({"gnss_step_gate": 16.27})"},
   };

@@ -169,6 +169,7 @@ int main(int argc, char** argv) {
     j["lever_arm_m"] = {res.lever_arm_m.x(), res.lever_arm_m.y(), res.lever_arm_m.z()};
     const Eigen::Vector3d mount_deg = res.mount_correction_rad * (180.0 / M_PI);
     j["mount_correction_deg"] = {mount_deg.x(), mount_deg.y(), mount_deg.z()};
+    j["time_offset_s"] = res.time_offset_s;
     j["nhc_point_m"] = {res.nhc_point_m.x(), res.nhc_point_m.y(), res.nhc_point_m.z()};
     j["outputs"] = res.outputs.size();
     j["wall_time_s"] = res.wall_time_s;

@@ -168,6 +168,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   res.resets = static_cast<std::size_t>(n.resets);
   res.lever_arm_m = est.antennaLeverArm();
   res.mount_correction_rad = est.mountCorrection();
+  res.time_offset_s = est.timeOffset();
   res.nhc_point_m = est.nhcPoint();
 
   // Score against the truth when the dataset has it.
