@@ -6,6 +6,7 @@
 #include "estimator/math/so3.h"
 #include "rtfgo/estimator.h"
 #include "tests/sim/simulator.h"
+#include "tests/support/sim_noise.h"
 
 namespace rtfgo {
 namespace {
@@ -34,16 +35,7 @@ struct InitRun {
 
 // Noise of the simulated IMU (explicit, independent of the estimator defaults),
 // with turn-on bias priors that cover the simulator's turn-on biases.
-ImuNoise testNoise() {
-  ImuNoise n;
-  n.gyro_white_radps_sqrthz = 1e-3;
-  n.accel_white_mps2_sqrthz = 5e-3;
-  n.gyro_bias_rw_radps2_sqrthz = 1e-5;
-  n.accel_bias_rw_mps3_sqrthz = 1e-4;
-  n.gyro_bias_prior_radps = 3e-3;
-  n.accel_bias_prior_mps2 = 0.1;
-  return n;
-}
+ImuNoise testNoise() { return test::simMemsNoise(); }
 
 InitRun runInit(const sim::SimData& d, double static_until_s) {
   EstimatorOptions o;

@@ -11,6 +11,7 @@
 
 #include "rtfgo/estimator.h"
 #include "tests/sim/simulator.h"
+#include "tests/support/sim_noise.h"
 
 namespace rtfgo {
 namespace {
@@ -80,12 +81,7 @@ sim::SimOptions urbanDrive(std::uint64_t seed, double duration_s = 90.0) {
   so.motion = sim::Motion::kUrbanDrive;
   so.duration_s = duration_s;
   so.seed = seed;
-  so.imu_noise.gyro_white_radps_sqrthz = 1e-3;
-  so.imu_noise.accel_white_mps2_sqrthz = 5e-3;
-  so.imu_noise.gyro_bias_rw_radps2_sqrthz = 1e-5;
-  so.imu_noise.accel_bias_rw_mps3_sqrthz = 1e-4;
-  so.imu_noise.gyro_bias_prior_radps = 3e-3;
-  so.imu_noise.accel_bias_prior_mps2 = 0.1;
+  so.imu_noise = test::simMemsNoise();
   return so;
 }
 

@@ -9,6 +9,7 @@
 
 #include "rtfgo/estimator.h"
 #include "tests/sim/simulator.h"
+#include "tests/support/sim_noise.h"
 
 namespace rtfgo {
 namespace {
@@ -45,12 +46,7 @@ TEST(LeverArm, OnlineEstimateRecoversHorizontalLeverArm) {
   so.motion = sim::Motion::kFigureEight;  // turns make the horizontal lever arm observable
   so.duration_s = 240.0;
   so.seed = 21;
-  so.imu_noise.gyro_white_radps_sqrthz = 1e-3;
-  so.imu_noise.accel_white_mps2_sqrthz = 5e-3;
-  so.imu_noise.gyro_bias_rw_radps2_sqrthz = 1e-5;
-  so.imu_noise.accel_bias_rw_mps3_sqrthz = 1e-4;
-  so.imu_noise.gyro_bias_prior_radps = 3e-3;
-  so.imu_noise.accel_bias_prior_mps2 = 0.1;
+  so.imu_noise = test::simMemsNoise();
   so.gnss_sigma_h_m = 0.3;
   so.gnss_sigma_v_m = 0.6;
   so.l_b_ant = Eigen::Vector3d(0.8, -0.6, 0.3);  // the truth

@@ -11,6 +11,7 @@
 
 #include "rtfgo/estimator.h"
 #include "tests/sim/simulator.h"
+#include "tests/support/sim_noise.h"
 
 namespace rtfgo {
 namespace {
@@ -56,12 +57,7 @@ sim::SimOptions figureEight(std::uint64_t seed) {
   so.duration_s = 240.0;
   so.seed = seed;
   so.speed_mps = 10.0;
-  so.imu_noise.gyro_white_radps_sqrthz = 1e-3;
-  so.imu_noise.accel_white_mps2_sqrthz = 5e-3;
-  so.imu_noise.gyro_bias_rw_radps2_sqrthz = 1e-5;
-  so.imu_noise.accel_bias_rw_mps3_sqrthz = 1e-4;
-  so.imu_noise.gyro_bias_prior_radps = 3e-3;
-  so.imu_noise.accel_bias_prior_mps2 = 0.1;
+  so.imu_noise = test::simMemsNoise();
   so.gnss_sigma_h_m = 0.05;  // RTK-like: the offset is 0.8 m of travel
   so.gnss_sigma_v_m = 0.1;
   so.l_b_ant = Eigen::Vector3d(0.0, 0.0, 0.3);
