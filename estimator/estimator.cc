@@ -277,14 +277,15 @@ struct Estimator::Impl {
     }
   }
 
-  // The fix's position covariance in the world frame: receiver × gnss_cov_scale ×
-  // `scale` (the online noise scale, gnss_noise_scale.h), floored per axis.
+  // The fix's position covariance in the world frame: receiver × gnss_cov_scale,
+  // floored per axis, × `scale` (the online noise scale, gnss_noise_scale.h, learnt
+  // against the floored covariance: the floor must not swallow it).
   Eigen::Matrix3d fixCovariance(const GnssFix& fix, double scale) const {
     const Eigen::Matrix3d R = frame.R_w_enuAt(fix.lat_deg, fix.lon_deg);
-    Eigen::Matrix3d C = options.gnss_cov_scale * scale * fix.cov_enu_m2;
+    Eigen::Matrix3d C = options.gnss_cov_scale * fix.cov_enu_m2;
     const double floor2 = options.gnss_min_sigma_m * options.gnss_min_sigma_m;
     for (int k = 0; k < 3; ++k) C(k, k) = std::max(C(k, k), floor2);
-    return R * C * R.transpose();
+    return scale * (R * C * R.transpose());
   }
 
   GnssMeasurement measurement(const GnssFix& fix) const {
@@ -389,8 +390,9 @@ struct Estimator::Impl {
         out->push_back(summary);
         return m;
       }
-      // The initializer places the IMU at the fix; the fix sees the state t_d later.
-      r->x0.p_w_b -= timeOffset() * r->x0.v_w;
+      // The initializer places the IMU at the fix with the configured lever arm; the
+      // fix sees the antenna of the lever arm in use, t_d later (antennaAtFix).
+      r->x0.p_w_b += m.z_w - antennaAtFix(r->x0, m.w_b_radps);
       const auto t0 = std::chrono::steady_clock::now();
       smoother->initialize(r->x0, r->P0, true, m);
       fixes_since_start = 1;

@@ -9,7 +9,9 @@ namespace rtfgo {
 void GnssNoiseScale::update(TimeNs t_ns, const Eigen::Vector3d& nu, const Eigen::Matrix3d& HPHt,
                             const Eigen::Matrix3d& Sigma) {
   if (!enabled()) return;
-  const double dt_s = last_t_ns_ ? nsToSeconds(t_ns - *last_t_ns_) : 1.0;
+  // Time since the previous sample, capped: after an initialization, a reset or a long
+  // outage one fix must not replace λ outright.
+  const double dt_s = last_t_ns_ ? std::min(nsToSeconds(t_ns - *last_t_ns_), kMaxPairGap_s) : 1.0;
   last_t_ns_ = t_ns;
   const double alpha = std::clamp(dt_s / options_.gnss_noise_scale_time_s, 0.0, 1.0);
 

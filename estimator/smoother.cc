@@ -111,7 +111,13 @@ bool inflateColumn(Eigen::MatrixXd* J, Eigen::VectorXd* r0, int c, double q) {
   const double den = H(c, c) + 1.0 / q;
   const Eigen::MatrixXd H1 = H - h * h.transpose() / den;
   const Eigen::VectorXd b1 = b - h * (b[c] / den);
-  const Eigen::VectorXd d = H1.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+  // Jacobi scale, 1 where the diagonal is not clearly positive (a rounding remnant of
+  // the subtraction must not be blown up into a direction of its own).
+  const double diag_max = H1.diagonal().maxCoeff();
+  Eigen::VectorXd d = Eigen::VectorXd::Ones(H1.rows());
+  for (Eigen::Index i = 0; i < H1.rows(); ++i) {
+    if (diag_max > 0.0 && H1(i, i) > 1e-12 * diag_max) d[i] = 1.0 / std::sqrt(H1(i, i));
+  }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(d.asDiagonal() * H1 * d.asDiagonal());
   if (es.info() != Eigen::Success) return false;
   const Eigen::VectorXd& s = es.eigenvalues();

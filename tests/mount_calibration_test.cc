@@ -110,6 +110,7 @@ TEST(MountCalibration, EstimatorRecoversAMisconfiguredMount) {
   o.nhc_mount_calibration = true;
   o.nhc_mount_time_constant_s = 30.0;
   o.nhc_point_calibration = true;
+  o.l_b_nhc_m = d.R_v_b.transpose() * Eigen::Vector3d(1.0, 0.0, 0.0);  // configured 1 m ahead: wrong
   auto est = Estimator::create(o);
   ASSERT_TRUE(est.ok());
   std::size_t g = 0;
@@ -121,8 +122,10 @@ TEST(MountCalibration, EstimatorRecoversAMisconfiguredMount) {
   EXPECT_NEAR(c.y(), -err.y(), 0.2 * kDeg) << c.transpose() / kDeg;
   EXPECT_LT(std::abs(c.z() + err.z()), std::abs(err.z()) + 0.1 * kDeg) << c.transpose() / kDeg;
   EXPECT_NEAR(c.x(), 0.0, 0.05 * kDeg);
-  // The simulated IMU is the non-holonomic point: the turns must say so.
-  EXPECT_NEAR(est.value()->nhcPoint().norm(), 0.0, 0.15) << est.value()->nhcPoint().transpose();
+  // The simulated IMU is the non-holonomic point: the turns move the point configured
+  // 1 m ahead back towards it (the prior weighs like ~12 s of turning, forgetting 30 s).
+  EXPECT_LT(est.value()->nhcPoint().norm(), 0.85) << est.value()->nhcPoint().transpose();
+  EXPECT_GT(est.value()->nhcPoint().dot(d.R_v_b.transpose() * Eigen::Vector3d::UnitX()), 0.0);
 }
 
 }  // namespace

@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "tests/support/test_files.h"
@@ -64,20 +66,36 @@ TEST(Replay, BatchSmoothsTheOutages) {
   for (const Estimate& e : r.value().outputs) ASSERT_EQ(e.kind, EstimateKind::kFinal);
 }
 
-// --antenna-point puts the antenna at another of dataset.json's points (the shipped
-// car's truth point is its antenna: the same lever arm either way; "imu": none).
+// --antenna-point puts the antenna at another of dataset.json's points. The shipped
+// car's truth point is its antenna, so the run uses a copy whose truth point is moved.
 TEST(Replay, AntennaPointOverridesTheLeverArm) {
+  namespace fs = std::filesystem;
+  const fs::path src = shippedDataset();
+  const fs::path dir = fs::path(::testing::TempDir()) / "rtfgo_antenna_point";
+  fs::create_directories(dir);
+  for (const char* f : {"imu.csv", "truth.csv", "gnss_coast.pos"}) {
+    fs::copy_file(src / f, dir / f, fs::copy_options::overwrite_existing);
+  }
+  nlohmann::json j = nlohmann::json::parse(std::ifstream(src / "dataset.json"));
+  j["lever_arms_imu_frame_m"]["truth_point"] = {0.1, -0.2, 0.5};
+  std::ofstream(dir / "dataset.json") << j.dump();
   ReplayConfig c = coastConfig();
-  c.antenna_point = "imu";
+  c.dataset_dir = dir.string();
+  c.gnss_path = (dir / "gnss_coast.pos").string();
   c.lag_s = 1.0;
-  Result<ReplayResult> imu = runReplay(c);
-  ASSERT_TRUE(imu.ok()) << imu.status().toString();
-  EXPECT_TRUE(imu.value().options.l_b_ant_m.isZero());
+  const Eigen::Vector3d truth_point(0.1, -0.2, 0.5);
+  Result<ReplayResult> listed = runReplay(c);
+  ASSERT_TRUE(listed.ok()) << listed.status().toString();
+  EXPECT_NEAR((listed.value().options.l_b_ant_m - Eigen::Vector3d(-0.0047, 0.0498, 0.0)).norm(), 0.0, 1e-12);
   c.antenna_point = "truth_point";
   Result<ReplayResult> truth = runReplay(c);
   ASSERT_TRUE(truth.ok()) << truth.status().toString();
-  EXPECT_EQ(truth.value().options.l_b_ant_m, truth.value().options.l_b_out_m);
-  EXPECT_FALSE(truth.value().options.l_b_ant_m.isZero());
+  EXPECT_NEAR((truth.value().options.l_b_ant_m - truth_point).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((truth.value().options.l_b_out_m - truth_point).norm(), 0.0, 1e-12);
+  c.antenna_point = "imu";
+  Result<ReplayResult> imu = runReplay(c);
+  ASSERT_TRUE(imu.ok()) << imu.status().toString();
+  EXPECT_TRUE(imu.value().options.l_b_ant_m.isZero());
 }
 
 TEST(Replay, ErrorsAreReportedNotThrown) {

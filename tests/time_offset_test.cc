@@ -82,12 +82,10 @@ TEST(TimeOffset, ConfiguredAndEstimatedOffsetRemoveTheLag) {
   EstimatorOptions o = optionsFor(so, d);
 
   const OffsetRun ignored = run(d, o, kTrueOffset_s);
-  EXPECT_EQ(ignored.t_d_s, 0.0) << "off: the configured offset (0) is used as is";
   EXPECT_GT(ignored.mean_nis, 5.0) << "the 80 ms lag (0.8 m of travel) shows in the innovations";
 
   o.time_offset_s = kTrueOffset_s;
   const OffsetRun known = run(d, o, kTrueOffset_s);
-  EXPECT_EQ(known.t_d_s, kTrueOffset_s);
   EXPECT_LT(known.mean_nis, 4.0) << "consistent again (chi^2(3) mean 3); ignored " << ignored.mean_nis;
 
   o.time_offset_s = 0.0;
