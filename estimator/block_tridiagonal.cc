@@ -82,6 +82,25 @@ bool BlockTridiagonalSolver::solve(const std::vector<Block>& D, const std::vecto
       forwardSolve(Si, &W_[i]);
     }
   }
+  return backSweep(delta);
+}
+
+bool BlockTridiagonalSolver::resolve(const std::vector<Vector>& g, std::vector<Vector>* delta) {
+  const int n = static_cast<int>(L_.size());
+  assert(static_cast<int>(g.size()) == n);
+  delta->resize(n);
+  for (int i = 0; i < n; ++i) {
+    Vector yi = -g[i];
+    if (i > 0) yi -= W_[i - 1].transpose().lazyProduct(z_[i - 1]);
+    forwardSolve(L_[i], &yi);
+    z_[i] = yi;
+  }
+  return backSweep(delta);
+}
+
+// δ_i = L_i⁻ᵀ (z_i − W_i δ_{i+1}), from the last block up.
+bool BlockTridiagonalSolver::backSweep(std::vector<Vector>* delta) const {
+  const int n = static_cast<int>(L_.size());
   for (int i = n - 1; i >= 0; --i) {
     Vector rhs = z_[i];
     if (i + 1 < n) rhs -= W_[i].lazyProduct((*delta)[i + 1]);

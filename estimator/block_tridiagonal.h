@@ -28,8 +28,12 @@ class BlockTridiagonalSolver {
   // not finite. The factors are kept in this object (no allocation once grown).
   bool solve(const std::vector<Block>& D, const std::vector<Block>& U, const std::vector<Vector>& g,
              double lambda, std::vector<Vector>* delta);
+  // The same system (the factors of the last successful solve()) for another
+  // right-hand side g (n blocks): two triangular sweeps, no factorization.
+  bool resolve(const std::vector<Vector>& g, std::vector<Vector>* delta);
 
  private:
+  bool backSweep(std::vector<Vector>* delta) const;
   std::vector<Block> L_, W_;
   std::vector<Vector> z_;
 };

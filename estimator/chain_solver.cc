@@ -294,7 +294,7 @@ bool ChainSolver::Workspace::linearSolve(double lambda) {
   if (!linear.solve(D, U, g, lambda, &x1)) return false;  // x₁ = −T⁻¹ g
   for (int c = 0; c < G; ++c) {
     for (int i = 0; i < n; ++i) rhs[i] = -B[i].col(c);
-    if (!linear.solve(D, U, rhs, lambda, &X[c])) return false;  // X_c = T⁻¹ B_c
+    if (!linear.resolve(rhs, &X[c])) return false;  // X_c = T⁻¹ B_c (T factored above)
   }
   Eigen::MatrixXd S = C.topLeftCorner(G, G);
   for (int r = 0; r < G; ++r) S(r, r) += lambda * std::max(C(r, r), 1e-12);

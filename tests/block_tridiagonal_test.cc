@@ -78,6 +78,29 @@ TEST(BlockTridiagonal, MatchesDenseCholeskyAndIsReusable) {
   }
 }
 
+// resolve(): the factors of the last solve() with another right-hand side (the
+// chain solver's bordered system solves T X = B for each graph-wide block).
+TEST(BlockTridiagonal, ResolveReusesTheFactors) {
+  std::mt19937 rng(77);
+  System s = randomSystem(9, rng);
+  const double lambda = 1e-3;
+  BlockTridiagonalSolver solver;
+  std::vector<Vector> delta;
+  ASSERT_TRUE(solver.solve(s.D, s.U, s.g, lambda, &delta));
+  std::normal_distribution<double> N(0.0, 1.0);
+  for (int k = 0; k < 3; ++k) {
+    for (Vector& g : s.g) {
+      for (int j = 0; j < kB; ++j) g[j] = N(rng);
+    }
+    std::vector<Vector> again;
+    ASSERT_TRUE(solver.resolve(s.g, &again));
+    const Eigen::VectorXd ref = denseSolve(s, lambda);
+    for (int i = 0; i < 9; ++i) {
+      EXPECT_LT((again[i] - ref.segment<kB>(kB * i)).norm(), 1e-9 * (1.0 + ref.norm())) << "rhs " << k << " block " << i;
+    }
+  }
+}
+
 TEST(BlockTridiagonal, SingleBlock) {
   std::mt19937 rng(3);
   const System s = randomSystem(1, rng);
