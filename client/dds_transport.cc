@@ -345,26 +345,9 @@ class DdsTransport final : public Transport {
     }
   }
 
-  // dds_take in chunks; f(sample) for each valid one, under the loan.
-  template <class T, class F>
-  static void takeAll(dds_entity_t reader, F f) {
-    constexpr int kMax = 32;
-    for (;;) {
-      void* samples[kMax] = {nullptr};
-      dds_sample_info_t infos[kMax];
-      const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
-      if (n <= 0) return;
-      for (int i = 0; i < n; ++i) {
-        if (infos[i].valid_data) f(*static_cast<const T*>(samples[i]));
-      }
-      dds_return_loan(reader, samples, n);
-      if (n < kMax) return;
-    }
-  }
-
   void takeAcks() {
     bool any = false;
-    takeAll<rtfgo_dds_IngestAck>(ack_r_, [&](const rtfgo_dds_IngestAck& m) {
+    dds_wire::takeAll<rtfgo_dds_IngestAck>(ack_r_, [&](const rtfgo_dds_IngestAck& m) {
       std::lock_guard<std::mutex> l(mu_);
       const auto it = acks_.find(AckKey{m.vehicle_id, m.seq});
       if (it == acks_.end() || it->second.has_value()) return;  // not ours, or already answered
@@ -385,7 +368,7 @@ class DdsTransport final : public Transport {
 
   void takeReplies() {
     bool any = false;
-    takeAll<rtfgo_dds_SessionReply>(rep_r_, [&](const rtfgo_dds_SessionReply& m) {
+    dds_wire::takeAll<rtfgo_dds_SessionReply>(rep_r_, [&](const rtfgo_dds_SessionReply& m) {
       if (client_id_ != m.client_id) return;
       std::lock_guard<std::mutex> l(mu_);
       const auto it = replies_.find(m.request_id);
@@ -404,7 +387,7 @@ class DdsTransport final : public Transport {
 
   void takeEstimates(dds_entity_t reader, bool current) {
     std::vector<std::pair<std::string, Estimate>> got;
-    takeAll<rtfgo_dds_Estimate>(reader, [&](const rtfgo_dds_Estimate& m) {
+    dds_wire::takeAll<rtfgo_dds_Estimate>(reader, [&](const rtfgo_dds_Estimate& m) {
       got.emplace_back(m.vehicle_id, dds_wire::fromDds(m));
       if (!current) return;
       std::lock_guard<std::mutex> l(mu_);

@@ -9,8 +9,10 @@
 
 #include <dds/dds.h>
 
+#include <cstddef>
 #include <memory>
 #include <string>
+#include <type_traits>
 
 #include "rtfgo.h"  // generated from proto/rtfgo.idl
 #include "rtfgo/status.h"
@@ -105,5 +107,32 @@ const char* kindName(EstimateKind k);
 // namespaces) or `lo` cannot be raised; the process is then unchanged or
 // isolated without a usable loopback, as the caller reports.
 bool enterPrivateNetworkNamespace();
+
+// Takes every sample available on `reader` (in loaned chunks) and calls f(sample)
+// or f(sample, info) for each valid one while it is on loan: copy what you keep.
+// Returns the number of valid samples taken.
+template <class T, class F>
+std::size_t takeAll(dds_entity_t reader, F&& f) {
+  constexpr int kChunk = 64;
+  std::size_t taken = 0;
+  for (;;) {
+    void* samples[kChunk] = {nullptr};
+    dds_sample_info_t infos[kChunk];
+    const dds_return_t n = dds_take(reader, samples, infos, kChunk, kChunk);
+    if (n <= 0) return taken;
+    for (int i = 0; i < n; ++i) {
+      if (!infos[i].valid_data) continue;
+      const T& sample = *static_cast<const T*>(samples[i]);
+      if constexpr (std::is_invocable_v<F, const T&, const dds_sample_info_t&>) {
+        f(sample, infos[i]);
+      } else {
+        f(sample);
+      }
+      ++taken;
+    }
+    dds_return_loan(reader, samples, n);
+    if (n < kChunk) return taken;
+  }
+}
 
 }  // namespace rtfgo::dds_wire

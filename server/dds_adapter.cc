@@ -144,18 +144,7 @@ void DdsAdapter::readLoop() {
 }
 
 void DdsAdapter::takeRequests() {
-  constexpr int kMax = 16;
-  for (;;) {
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const dds_return_t n = dds_take(request_reader_, samples, infos, kMax, kMax);
-    if (n <= 0) return;
-    for (int i = 0; i < n; ++i) {
-      if (infos[i].valid_data) answer(*static_cast<const rtfgo_dds_SessionRequest*>(samples[i]));
-    }
-    dds_return_loan(request_reader_, samples, n);
-    if (n < kMax) return;
-  }
+  dds_wire::takeAll<rtfgo_dds_SessionRequest>(request_reader_, [this](const rtfgo_dds_SessionRequest& r) { answer(r); });
 }
 
 // One SessionRequest through the Service (the same calls as the HTTP routes),
@@ -274,53 +263,31 @@ void DdsAdapter::submit(const std::string& vehicle_id, IngestBatch batch) {
 }
 
 void DdsAdapter::takeImu(dds_entity_t reader, std::vector<Received>* out) {
-  constexpr int kMax = 64;
-  for (;;) {
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
-    if (n <= 0) return;
-    const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
-    for (int i = 0; i < n; ++i) {
-      if (!infos[i].valid_data) continue;
-      const auto* m = static_cast<const rtfgo_dds_ImuBatch*>(samples[i]);
-      IngestBatch b;
-      b.seq = m->seq;
-      b.end_of_stream = m->end_of_stream;
-      b.receive_mono_ns = rx_mono;
-      b.receive_utc_ns = rx_utc;
-      b.imu.resize(m->samples._length);
-      for (std::uint32_t k = 0; k < m->samples._length; ++k) b.imu[k] = dds_wire::fromDds(m->samples._buffer[k]);
-      out->push_back({infos[i].source_timestamp, m->vehicle_id, std::move(b)});
-    }
-    dds_return_loan(reader, samples, n);
-    if (n < kMax) return;
-  }
+  const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
+  dds_wire::takeAll<rtfgo_dds_ImuBatch>(reader, [&](const rtfgo_dds_ImuBatch& m, const dds_sample_info_t& info) {
+    IngestBatch b;
+    b.seq = m.seq;
+    b.end_of_stream = m.end_of_stream;
+    b.receive_mono_ns = rx_mono;
+    b.receive_utc_ns = rx_utc;
+    b.imu.resize(m.samples._length);
+    for (std::uint32_t k = 0; k < m.samples._length; ++k) b.imu[k] = dds_wire::fromDds(m.samples._buffer[k]);
+    out->push_back({info.source_timestamp, m.vehicle_id, std::move(b)});
+  });
 }
 
 void DdsAdapter::takeGnss(dds_entity_t reader, std::vector<Received>* out) {
-  constexpr int kMax = 64;
-  for (;;) {
-    void* samples[kMax] = {nullptr};
-    dds_sample_info_t infos[kMax];
-    const dds_return_t n = dds_take(reader, samples, infos, kMax, kMax);
-    if (n <= 0) return;
-    const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
-    for (int i = 0; i < n; ++i) {
-      if (!infos[i].valid_data) continue;
-      const auto* m = static_cast<const rtfgo_dds_GnssBatch*>(samples[i]);
-      IngestBatch b;
-      b.seq = m->seq;
-      b.end_of_stream = m->end_of_stream;
-      b.receive_mono_ns = rx_mono;
-      b.receive_utc_ns = rx_utc;
-      b.gnss.resize(m->fixes._length);
-      for (std::uint32_t k = 0; k < m->fixes._length; ++k) b.gnss[k] = dds_wire::fromDds(m->fixes._buffer[k]);
-      out->push_back({infos[i].source_timestamp, m->vehicle_id, std::move(b)});
-    }
-    dds_return_loan(reader, samples, n);
-    if (n < kMax) return;
-  }
+  const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
+  dds_wire::takeAll<rtfgo_dds_GnssBatch>(reader, [&](const rtfgo_dds_GnssBatch& m, const dds_sample_info_t& info) {
+    IngestBatch b;
+    b.seq = m.seq;
+    b.end_of_stream = m.end_of_stream;
+    b.receive_mono_ns = rx_mono;
+    b.receive_utc_ns = rx_utc;
+    b.gnss.resize(m.fixes._length);
+    for (std::uint32_t k = 0; k < m.fixes._length; ++k) b.gnss[k] = dds_wire::fromDds(m.fixes._buffer[k]);
+    out->push_back({info.source_timestamp, m.vehicle_id, std::move(b)});
+  });
 }
 
 }  // namespace rtfgo::server

@@ -87,16 +87,7 @@ struct RawClient {
     return dds_write(gnss_w, &m);
   }
   void drain() {
-    void* s[64] = {nullptr};
-    dds_sample_info_t inf[64];
-    dds_return_t n;
-    while ((n = dds_take(ack_r, s, inf, 64, 64)) > 0) {
-      for (int i = 0; i < n; ++i) {
-        if (inf[i].valid_data) acks.push_back(*static_cast<const rtfgo_dds_IngestAck*>(s[i]));
-      }
-      dds_return_loan(ack_r, s, n);
-      std::memset(s, 0, sizeof s);
-    }
+    dds_wire::takeAll<rtfgo_dds_IngestAck>(ack_r, [this](const rtfgo_dds_IngestAck& a) { acks.push_back(a); });
   }
   bool waitAcks(std::size_t n) {
     for (int i = 0; i < 2000 && acks.size() < n; ++i) {

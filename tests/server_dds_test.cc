@@ -128,21 +128,8 @@ struct Client {
   }
   // Takes everything available into acks/smoothed.
   void drain() {
-    void* s[64] = {nullptr};
-    dds_sample_info_t inf[64];
-    dds_return_t n;
-    while ((n = dds_take(ack_r, s, inf, 64, 64)) > 0) {
-      for (int i = 0; i < n; ++i) {
-        if (inf[i].valid_data) acks.push_back(*static_cast<rtfgo_dds_IngestAck*>(s[i]));
-      }
-      dds_return_loan(ack_r, s, n);
-    }
-    while ((n = dds_take(sm_r, s, inf, 64, 64)) > 0) {
-      for (int i = 0; i < n; ++i) {
-        if (inf[i].valid_data) smoothed.push_back(*static_cast<rtfgo_dds_Estimate*>(s[i]));
-      }
-      dds_return_loan(sm_r, s, n);
-    }
+    dds_wire::takeAll<rtfgo_dds_IngestAck>(ack_r, [this](const rtfgo_dds_IngestAck& a) { acks.push_back(a); });
+    dds_wire::takeAll<rtfgo_dds_Estimate>(sm_r, [this](const rtfgo_dds_Estimate& e) { smoothed.push_back(e); });
   }
   bool waitAcks(std::size_t n) {
     for (int i = 0; i < 1000 && acks.size() < n; ++i) {

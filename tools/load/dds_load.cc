@@ -93,50 +93,24 @@ class DdsRun {
     }
   }
 
-  // Everything available now (loaned samples, returned in chunks).
+  // Everything available now (dds_wire::takeAll: loaned samples, in chunks).
   void takeEstimates(dds_entity_t reader) {
-    constexpr int kMax = 64;
-    void* s[kMax];
-    dds_sample_info_t inf[kMax];
-    for (;;) {
-      std::memset(s, 0, sizeof s);
-      const dds_return_t n = dds_take(reader, s, inf, kMax, kMax);
-      if (n <= 0) return;
-      const std::int64_t now = monoNs();
-      for (int i = 0; i < n; ++i) {
-        if (!inf[i].valid_data) continue;
-        const auto* e = static_cast<const rtfgo_dds_Estimate*>(s[i]);
-        if (BatchRecord* r = record(e->vehicle_id, e->seq)) {
-          rec_->estimated(r, now, e->latency.queue_s, e->latency.process_s, /*with_fix=*/e->seq % 2 == 0);
-        }
+    dds_wire::takeAll<rtfgo_dds_Estimate>(reader, [&](const rtfgo_dds_Estimate& e) {
+      if (BatchRecord* r = record(e.vehicle_id, e.seq)) {
+        rec_->estimated(r, monoNs(), e.latency.queue_s, e.latency.process_s, /*with_fix=*/e.seq % 2 == 0);
       }
-      dds_return_loan(reader, s, n);
-      if (n < kMax) return;
-    }
+    });
   }
   void takeAcks(dds_entity_t reader) {
-    constexpr int kMax = 64;
-    void* s[kMax];
-    dds_sample_info_t inf[kMax];
-    for (;;) {
-      std::memset(s, 0, sizeof s);
-      const dds_return_t m = dds_take(reader, s, inf, kMax, kMax);
-      if (m <= 0) return;
-      const std::int64_t now = monoNs();
-      for (int i = 0; i < m; ++i) {
-        if (!inf[i].valid_data) continue;
-        const auto* a = static_cast<const rtfgo_dds_IngestAck*>(s[i]);
-        BatchRecord* r = record(a->vehicle_id, a->seq);
-        if (r == nullptr) continue;
-        if (a->status == 200) {
-          rec_->acked(r, now, a->imu_accepted + a->gnss_accepted, a->rejected, a->duplicate);
-        } else {
-          rec_->error(r, "dds_" + std::to_string(a->status), std::string(a->error_code) + ": " + a->message);
-        }
+    dds_wire::takeAll<rtfgo_dds_IngestAck>(reader, [&](const rtfgo_dds_IngestAck& a) {
+      BatchRecord* r = record(a.vehicle_id, a.seq);
+      if (r == nullptr) return;
+      if (a.status == 200) {
+        rec_->acked(r, monoNs(), a.imu_accepted + a.gnss_accepted, a.rejected, a.duplicate);
+      } else {
+        rec_->error(r, "dds_" + std::to_string(a.status), std::string(a.error_code) + ": " + a.message);
       }
-      dds_return_loan(reader, s, m);
-      if (m < kMax) return;
-    }
+    });
   }
 
   void writeLoop(std::int64_t start_ns) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <limits>
+#include <optional>
 #include <cmath>
 
 #include "io/config_json.h"
@@ -15,6 +16,14 @@ namespace {
 
 bool isValid(const Estimate& e) {
   return e.status == EstimateStatus::kFused || e.status == EstimateStatus::kPropagating;
+}
+
+// A point of dataset.json by name, as a lever arm from the IMU (body frame, m).
+std::optional<Eigen::Vector3d> namedPoint(const std::string& name, const io::DatasetInfo& info) {
+  if (name == "gnss_antenna") return info.l_b_ant_m;
+  if (name == "truth_point") return info.l_b_truth_m;
+  if (name == "imu") return Eigen::Vector3d::Zero();
+  return std::nullopt;
 }
 
 Result<EstimatorOptions> buildOptions(const ReplayConfig& c, const io::DatasetInfo& info,
@@ -31,25 +40,13 @@ Result<EstimatorOptions> buildOptions(const ReplayConfig& c, const io::DatasetIn
     o = over.value();
   }
   // Dataset facts: lever arms, IMU frame, and (on request) its noise figures.
-  if (c.antenna_point == "gnss_antenna") {
-    o.l_b_ant_m = info.l_b_ant_m;
-  } else if (c.antenna_point == "truth_point") {
-    o.l_b_ant_m = info.l_b_truth_m;
-  } else if (c.antenna_point == "imu") {
-    o.l_b_ant_m.setZero();
-  } else {
-    return Status(StatusCode::kInvalidArgument, "unknown --antenna-point '" + c.antenna_point + "'");
-  }
+  const std::optional<Eigen::Vector3d> l_ant = namedPoint(c.antenna_point, info);
+  if (!l_ant) return Status(StatusCode::kInvalidArgument, "unknown --antenna-point '" + c.antenna_point + "'");
+  const std::optional<Eigen::Vector3d> l_out = namedPoint(c.output_point, info);
+  if (!l_out) return Status(StatusCode::kInvalidArgument, "unknown --output-point '" + c.output_point + "'");
+  o.l_b_ant_m = *l_ant;
+  o.l_b_out_m = *l_out;
   o.R_v_b = info.R_v_b;
-  if (c.output_point == "truth_point") {
-    o.l_b_out_m = info.l_b_truth_m;
-  } else if (c.output_point == "gnss_antenna") {
-    o.l_b_out_m = info.l_b_ant_m;
-  } else if (c.output_point == "imu") {
-    o.l_b_out_m.setZero();
-  } else {
-    return Status(StatusCode::kInvalidArgument, "unknown --output-point '" + c.output_point + "'");
-  }
   if (c.noise_set != "config") {
     auto it = info.imu_noise.find(c.noise_set);
     if (it == info.imu_noise.end()) {
