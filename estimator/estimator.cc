@@ -128,6 +128,11 @@ struct Estimator::Impl {
   // Ends the window (reset, re-anchor, end of stream): every node is released.
   void releaseWindow() {
     smoother->finish();
+    const FixedLagSmoother::RefineResult& r = smoother->lastRefine();
+    if (r.stages > 0) {
+      ++(r.applied ? counters.refinements : counters.refinements_failed);
+      counters.refine_iterations += r.iterations;
+    }
     collectOutputs(last_accepted_fix_t_ns);
   }
 

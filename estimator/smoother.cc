@@ -47,6 +47,7 @@ struct FixedLagSmoother::FactorRecord {
   ceres::ResidualBlockId rid = nullptr;
   const ceres::CostFunction* cost = nullptr;
   const ceres::LossFunction* loss = nullptr;
+  ceres::LossFunctionWrapper* gnss_loss = nullptr;  // GNSS factors: the loss the batch refinement swaps
   std::vector<std::pair<Node*, BlockKind>> blocks;
   std::shared_ptr<Preintegration> pre;  // IMU factors only (for re-integration)
   bool touches(const Node* n) const {
@@ -189,6 +190,7 @@ void FixedLagSmoother::addFactor(ceres::CostFunction* cost, ceres::LossFunction*
   rec->rid = problem_->AddResidualBlock(cost, loss, ptrs);
   rec->cost = cost;
   rec->loss = loss;
+  rec->gnss_loss = dynamic_cast<ceres::LossFunctionWrapper*>(loss);
   rec->blocks = std::move(blocks);
   rec->pre = std::move(pre);
   factors_.push_back(std::move(rec));
@@ -272,29 +274,33 @@ void FixedLagSmoother::kalmanUpdate(Node* node, const Eigen::MatrixXd& H,
   node->P = symmetrize(IKH * node->P * IKH.transpose() + K * R * K.transpose());
 }
 
+void FixedLagSmoother::addGnssPositionFactor(Node* n, const GnssMeasurement& g) {
+  auto* loss = new ceres::LossFunctionWrapper(makeGnssLoss(), ceres::TAKE_OWNERSHIP);
+  const Eigen::Vector3d l_b_ant = leverArm();
+  const double t_d = timeOffset();
+  if (time_offset_ || t_d != 0.0) {
+    std::vector<std::pair<Node*, BlockKind>> blocks = {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}};
+    if (time_offset_) blocks.emplace_back(time_offset_.get(), BlockKind::kTimeOffset);
+    if (lever_) blocks.emplace_back(lever_.get(), BlockKind::kLeverArm);
+    addFactor(new GnssPositionTimeOffsetFactor(g.z_w, g.cov_w_m2, g.w_b_radps, time_offset_ != nullptr,
+                                               t_d, lever_ != nullptr, l_b_ant),
+              loss, std::move(blocks));
+  } else if (lever_) {
+    addFactor(new GnssPositionLeverFactor(g.z_w, g.cov_w_m2), loss,
+              {{n, BlockKind::kPose}, {lever_.get(), BlockKind::kLeverArm}});
+  } else {
+    addFactor(new GnssPositionFactor(g.z_w, g.cov_w_m2, l_b_ant), loss, {{n, BlockKind::kPose}});
+  }
+}
+
 void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurement>& gnss, bool zupt,
                                        const Eigen::Vector3d& w_b_radps) {
   n->sync();
   const Eigen::Matrix3d R_w_b = n->x_cache.q_w_b.toRotationMatrix();
   if (gnss) {
-    ceres::LossFunction* loss = nullptr;
-    if (options_.gnss_loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options_.gnss_loss_scale);
-    if (options_.gnss_loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options_.gnss_loss_scale);
+    addGnssPositionFactor(n, *gnss);
     const Eigen::Vector3d l_b_ant = leverArm();
     const double t_d = timeOffset();
-    if (time_offset_ || t_d != 0.0) {
-      std::vector<std::pair<Node*, BlockKind>> blocks = {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}};
-      if (time_offset_) blocks.emplace_back(time_offset_.get(), BlockKind::kTimeOffset);
-      if (lever_) blocks.emplace_back(lever_.get(), BlockKind::kLeverArm);
-      addFactor(new GnssPositionTimeOffsetFactor(gnss->z_w, gnss->cov_w_m2, gnss->w_b_radps, time_offset_ != nullptr,
-                                                 t_d, lever_ != nullptr, l_b_ant),
-                loss, std::move(blocks));
-    } else if (lever_) {
-      addFactor(new GnssPositionLeverFactor(gnss->z_w, gnss->cov_w_m2), loss,
-                {{n, BlockKind::kPose}, {lever_.get(), BlockKind::kLeverArm}});
-    } else {
-      addFactor(new GnssPositionFactor(gnss->z_w, gnss->cov_w_m2, l_b_ant), loss, {{n, BlockKind::kPose}});
-    }
     // (The filter covariance treats the lever arm and the time offset as known.)
     Eigen::MatrixXd H = Eigen::MatrixXd::Zero(3, 15);
     H.block<3, 3>(0, kIdxP) = Eigen::Matrix3d::Identity();
@@ -303,10 +309,7 @@ void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurem
     kalmanUpdate(n, H, gnss->cov_w_m2);
     if (options_.gnss_velocity && gnss->has_velocity) {
       addFactor(new GnssVelocityFactor(gnss->z_v_w, gnss->cov_v_w, l_b_ant, gnss->w_b_radps),
-                loss ? (options_.gnss_loss == RobustLoss::kHuber
-                            ? static_cast<ceres::LossFunction*>(new ceres::HuberLoss(options_.gnss_loss_scale))
-                            : new ceres::CauchyLoss(options_.gnss_loss_scale))
-                     : nullptr,
+                new ceres::LossFunctionWrapper(makeGnssLoss(), ceres::TAKE_OWNERSHIP),
                 {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}});
       Eigen::MatrixXd Hv = Eigen::MatrixXd::Zero(3, 15);
       Hv.block<3, 3>(0, kIdxV) = Eigen::Matrix3d::Identity();
@@ -605,7 +608,64 @@ std::vector<NodeOutput> FixedLagSmoother::takeFinal() {
   return out;
 }
 
+ceres::LossFunction* FixedLagSmoother::makeGnssLoss() const {
+  if (options_.gnss_loss == RobustLoss::kHuber) return new ceres::HuberLoss(options_.gnss_loss_scale);
+  if (options_.gnss_loss == RobustLoss::kCauchy) return new ceres::CauchyLoss(options_.gnss_loss_scale);
+  return nullptr;
+}
+
+// Batch refinement (lag inf). The window solves use a convex loss (Huber) because a
+// filter cannot come back to a fix it ignored; the batch has the whole trajectory, so
+// its last solve may use a redescending Cauchy loss, ρ(s) = c² log(1 + s/c²) on the
+// whitened s = |r|², weight 1/(1 + s/c²): fixes the IMU trajectory disproves stop
+// pulling (the M8T's 100 m ramps, canyon jumps). A redescending loss has local
+// minima, so the scale comes down by graduated non-convexity (Black & Rangarajan
+// 1996; Yang et al., RA-L 2020): c = 4c_f, 2c_f, c_f, each solve warm-started from the
+// one before, the first from the Huber solution.
+FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust() {
+  RefineResult result;
+  const double c_final = options_.batch_refine_cauchy_scale;
+  if (!(c_final > 0.0) || !std::isinf(options_.lag_s) || nodes_.size() < 2) return result;
+  // A failed stage leaves the Huber solution, untouched.
+  std::vector<std::pair<double*, int>> blocks;
+  for (auto& n : nodes_) blocks.insert(blocks.end(), {{n->pose, kPoseSize}, {n->sb, kSpeedBiasSize}});
+  if (lever_) blocks.emplace_back(lever_->lever, kLeverArmSize);
+  if (time_offset_) blocks.emplace_back(time_offset_->td, kTimeOffsetSize);
+  std::vector<double> saved_values;
+  for (const auto& [ptr, size] : blocks) saved_values.insert(saved_values.end(), ptr, ptr + size);
+  std::vector<ceres::LossFunctionWrapper*> losses;
+  for (auto& f : factors_) {
+    if (f->gnss_loss != nullptr) losses.push_back(f->gnss_loss);
+  }
+  const EstimatorOptions saved_options = options_;
+  options_.max_iterations = kRefineIterations;
+  options_.max_solve_time_s = kRefineSolveTime_s;
+  bool ok = !losses.empty();
+  for (double c = 4.0 * c_final; ok && c >= c_final * 0.99; c *= 0.5) {
+    for (ceres::LossFunctionWrapper* l : losses) l->Reset(new ceres::CauchyLoss(c), ceres::TAKE_OWNERSHIP);
+    UpdateSummary s;
+    ok = solve(&s) && s.solver_usable;
+    for (auto& n : nodes_) ok = ok && Eigen::Map<const Eigen::Matrix<double, kPoseSize, 1>>(n->pose).allFinite() &&
+                                 Eigen::Map<const Eigen::Matrix<double, kSpeedBiasSize, 1>>(n->sb).allFinite();
+    result.iterations += s.iterations;
+    ++result.stages;
+  }
+  options_ = saved_options;
+  for (ceres::LossFunctionWrapper* l : losses) l->Reset(makeGnssLoss(), ceres::TAKE_OWNERSHIP);
+  if (!ok) {
+    auto it = saved_values.begin();
+    for (const auto& [ptr, size] : blocks) {
+      std::copy(it, it + size, ptr);
+      it += size;
+    }
+    for (auto& n : nodes_) n->sync();
+  }
+  result.applied = ok;
+  return result;
+}
+
 void FixedLagSmoother::finish() {
+  last_refine_ = refineRobust();
   for (auto& n : nodes_) {
     n->sync();
     if (!n->smoothed_released) {

@@ -91,7 +91,16 @@ class FixedLagSmoother {
   // that left the window (final). finish() releases the whole window as final.
   std::vector<NodeOutput> takeSmoothed();
   std::vector<NodeOutput> takeFinal();
+  // Releases the whole window; with lag inf first re-solves it with the batch
+  // refinement's Cauchy loss (options.batch_refine_cauchy_scale, refineRobust()).
   void finish();
+  // What the batch refinement of the last finish() did.
+  struct RefineResult {
+    bool applied = false;  // all stages solved; false: the Huber solution was kept (or refinement off)
+    int stages = 0;        // graduated non-convexity stages run
+    int iterations = 0;    // solver iterations over all stages
+  };
+  const RefineResult& lastRefine() const { return last_refine_; }
 
   int windowSize() const { return static_cast<int>(nodes_.size()); }
   // ½Σρ(|r|²) of the factors touching the newest node, at the current solution.
@@ -115,10 +124,16 @@ class FixedLagSmoother {
   struct FactorRecord;
   void addFactor(ceres::CostFunction* cost, ceres::LossFunction* loss,
                  std::vector<std::pair<Node*, BlockKind>> blocks, std::shared_ptr<Preintegration> pre = nullptr);
+  void addGnssPositionFactor(Node* node, const GnssMeasurement& gnss);
   void addUnaryFactors(Node* node, const std::optional<GnssMeasurement>& gnss, bool zupt, const Eigen::Vector3d& w_b_radps);
   void kalmanUpdate(Node* node, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R);
   void reintegrateIfNeeded();
   bool solve(UpdateSummary* summary);
+  ceres::LossFunction* makeGnssLoss() const;  // the configured GNSS loss (nullptr: none)
+  RefineResult refineRobust();
+  static constexpr int kRefineIterations = 30;        // per refinement stage
+  static constexpr double kRefineSolveTime_s = 10.0;  // per refinement stage, s
+  RefineResult last_refine_;
   void marginalizeOldest(UpdateSummary* summary);
   void releaseSmoothed();
   NodeOutput output(const Node& node) const;

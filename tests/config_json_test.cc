@@ -48,6 +48,7 @@ EstimatorOptions allChanged() {
   o.gnss_min_sigma_m = 0.1;
   o.gnss_loss = RobustLoss::kCauchy;
   o.gnss_loss_scale = 2.0;
+  o.batch_refine_cauchy_scale = 0.8;
   o.gnss_chi2_gate = -1.0;
   o.gnss_gate_max_consecutive = 7;
   o.gnss_step_gate = 9.0;

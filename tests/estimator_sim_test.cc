@@ -108,6 +108,7 @@ TEST(EstimatorSim, PositionNeesInsideChi2Bounds) {
 TEST(EstimatorSim, FusionBeatsGnssAndLongLagMatchesBatch) {
   sim::SimData d = sim::simulate(urbanDrive(7, 80.0));
   EstimatorOptions o = matchedOptions(d);
+  o.batch_refine_cauchy_scale = 0.0;  // the same loss in both (a fixed lag is never refined)
   o.lag_s = std::numeric_limits<double>::infinity();
   o.smoothing_latency = std::numeric_limits<int>::max();
   SimRun batch = runSim(d, o);
@@ -394,6 +395,66 @@ TEST(EstimatorSim, ZuptReleasesOnASmoothPullAway) {
   const double along_mean_mps = along_sum_mps / n_pull;
   std::printf("mean along-track velocity error while pulling away: %+.3f m/s\n", along_mean_mps);
   EXPECT_GT(along_mean_mps, -0.08);
+}
+
+}  // namespace
+}  // namespace rtfgo
+
+namespace rtfgo {
+namespace {
+
+// Batch refinement (batch_refine_cauchy_scale): a receiver that ramps away at 0.5 m/s
+// for 15 s (a coasting receiver filter, as the M8T's, slowed down to stay inside the
+// chi^2 gate), stating its usual 1 m. The Huber batch follows the ramp partly; the
+// Cauchy re-solve of the whole trajectory sees the IMU disprove it and drops those
+// fixes. The price is efficiency on honest fixes: at c = 0.5 sigma (this simulator
+// states true sigmas, gnss_cov_scale 1) the Cauchy weight of a 1-sigma residual is
+// 0.2, batch RMSE on clean fixes +25 % (c 0.7: +13 %, c 1.0: +5 %; ramp 0.86 / 1.00 / 1.33 m).
+TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
+  sim::SimOptions so = urbanDrive(31, 120.0);
+  sim::SimData d = sim::simulate(so);
+  const sim::SimData clean = d;
+  const TimeNs t0 = d.imu.front().t_ns;
+  const TimeNs t_a = t0 + 50 * kNsPerS, t_b = t0 + 65 * kNsPerS;
+  for (GnssFix& f : d.gnss) {
+    if (f.t_ns < t_a || f.t_ns >= t_b) continue;
+    const double dt_s = nsToSeconds(f.t_ns - t_a);
+    Eigen::Vector3d p = d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
+    p += Eigen::Vector3d(0.4, 0.3, 0.0) * dt_s;
+    d.frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
+  }
+  auto rampRmse = [&](const sim::SimData& data, const SimRun& r) {
+    double s = 0.0;
+    int n = 0;
+    for (const Estimate& e : r.finals) {
+      if (e.t_ns < t_a || e.t_ns >= t_b + 5 * kNsPerS) continue;
+      s += (posInSim(data, e) - data.truthAt(e.t_ns).p_w_b).squaredNorm();
+      ++n;
+    }
+    return n ? std::sqrt(s / n) : std::numeric_limits<double>::infinity();
+  };
+  EstimatorOptions o = matchedOptions(d);
+  o.lag_s = std::numeric_limits<double>::infinity();
+  o.smoothing_latency = std::numeric_limits<int>::max();
+  o.batch_refine_cauchy_scale = 0.0;
+  const SimRun huber = runSim(d, o);
+  const SimRun huber_clean = runSim(clean, o);
+  o.batch_refine_cauchy_scale = 0.5;
+  const SimRun refined = runSim(d, o);
+  const SimRun refined_clean = runSim(clean, o);
+  EXPECT_EQ(huber.counters.refinements, 0);
+  EXPECT_GE(refined.counters.refinements, 1);
+  EXPECT_EQ(refined.counters.refinements_failed, 0);
+  const double e_huber = rampRmse(d, huber), e_refined = rampRmse(d, refined);
+  const double c_huber = rmsePosition(clean, huber_clean.finals), c_refined = rmsePosition(clean, refined_clean.finals);
+  std::printf("0.5 m/s receiver ramp, batch: RMSE over the ramp %.2f m Huber, %.2f m refined; clean fixes %.3f / %.3f m\n",
+              e_huber, e_refined, c_huber, c_refined);
+  EXPECT_LT(e_refined, 0.5 * e_huber);
+  EXPECT_LT(c_refined, 1.4 * c_huber);
+  // Fixed lag: no refinement (its window cannot revisit what it marginalized).
+  o.lag_s = 10.0;
+  o.smoothing_latency = 0;
+  EXPECT_EQ(runSim(d, o).counters.refinements, 0);
 }
 
 }  // namespace

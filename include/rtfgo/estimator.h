@@ -79,6 +79,9 @@ class Estimator {
   struct Counters {
     std::int64_t imu_accepted = 0, imu_rejected = 0, gnss_accepted = 0, gnss_rejected_input = 0,
                  gnss_gated = 0, nodes = 0, resets = 0;
+    // Batch refinements (options.batch_refine_cauchy_scale, lag inf) that ended a window,
+    // and their solver iterations; a refinement that failed keeps the Huber solution.
+    std::int64_t refinements = 0, refinements_failed = 0, refine_iterations = 0;
   };
   Counters counters() const;
   // The antenna lever arm in use, body frame, m: the online estimate with

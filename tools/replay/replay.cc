@@ -163,6 +163,8 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   res.gnss_rejected = static_cast<std::size_t>(n.gnss_rejected_input);
   res.gnss_gated = static_cast<std::size_t>(n.gnss_gated);
   res.resets = static_cast<std::size_t>(n.resets);
+  res.refinements = static_cast<std::size_t>(n.refinements);
+  res.refine_iterations = static_cast<std::size_t>(n.refine_iterations);
   res.lever_arm_m = est.antennaLeverArm();
   res.mount_correction_rad = est.mountCorrection();
   res.time_offset_s = est.timeOffset();
