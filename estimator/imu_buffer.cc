@@ -66,6 +66,7 @@ bool ImuBuffer::isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps
                              double gyro_white_radps_sqrthz, double accel_white_mps2_sqrthz) const {
   const TimeNs t0 = t_ns - secondsToNs(window_s);
   double sum = 0.0, sum2 = 0.0, sum_w2 = 0.0;
+  Eigen::Vector3d sum_w = Eigen::Vector3d::Zero();
   int n = 0;
   TimeNs t_first = t_ns, t_last = t0;
   for (auto it = samples_.rbegin(); it != samples_.rend() && it->t_ns >= t0; ++it) {
@@ -74,6 +75,7 @@ bool ImuBuffer::isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps
     sum += a;
     sum2 += a * a;
     sum_w2 += it->w_b.squaredNorm();
+    sum_w += it->w_b;
     t_first = std::min(t_first, it->t_ns);
     t_last = std::max(t_last, it->t_ns);
     ++n;
@@ -85,7 +87,12 @@ bool ImuBuffer::isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps
   const double rate_hz = t_last > t_first ? (n - 1) / nsToSeconds(t_last - t_first) : 0.0;
   const double gyro_thr = std::max(gyro_thr_radps, 3.0 * std::sqrt(3.0) * gyro_white_radps_sqrthz * std::sqrt(rate_hz));
   const double accel_thr = std::max(accel_thr_mps2, 3.0 * accel_white_mps2_sqrthz * std::sqrt(rate_hz));
-  return std::sqrt(sum_w2 / n) < gyro_thr && std::sqrt(var) < accel_thr;
+  // The rms rate tests the noise; a steady turn is quiet too (a 9 deg/s turn passes the
+  // rms test of a 0.003 rad/s/sqrt(Hz) gyro at 100 Hz), so the mean rate must be
+  // small as well: at rest it is the gyro bias (+ Earth rate), below gyro_thr_radps,
+  // with the noise of a mean of n samples on top.
+  const double mean_w_thr = gyro_thr_radps + 3.0 * std::sqrt(3.0) * gyro_white_radps_sqrthz * std::sqrt(rate_hz / n);
+  return std::sqrt(sum_w2 / n) < gyro_thr && (sum_w / n).norm() < mean_w_thr && std::sqrt(var) < accel_thr;
 }
 
 double ImuBuffer::horizontalAccel(TimeNs t_ns, double window_s, const Eigen::Quaterniond& q_w_b,

@@ -39,7 +39,9 @@ class ImuBuffer {
   // Stationary detector over [t - window, t]: rms gyro norm below the gyro threshold
   // and the std of |f| below the accel threshold, each threshold at least 3x the
   // white noise expected at the buffer's sample rate (noise densities given), so a
-  // noisy IMU at rest is still recognized. False if the window holds too few samples.
+  // noisy IMU at rest is still recognized; and the mean rate below gyro_thr_radps
+  // (plus 3x the noise of the mean), so a steady turn is not. False if the window
+  // holds too few samples.
   bool isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps, double accel_thr_mps2,
                     double gyro_white_radps_sqrthz = 0.0, double accel_white_mps2_sqrthz = 0.0) const;
 

@@ -109,5 +109,28 @@ TEST(ImuBuffer, HorizontalAccelNeedsSamples) {
             0.0);
 }
 
+// A steady turn is as quiet as standing for the rms test (UrbanNav: a 24 deg/s turn
+// while the initializer averaged "stationary" gyro samples into a 0.005 rad/s wrong
+// bias): the mean rate tells them apart; a gyro bias of the size the prior allows
+// (0.0035 rad/s per axis) still reads as stationary.
+TEST(ImuBuffer, SteadyTurnIsNotStationary) {
+  for (double rate_dps : {0.0, 3.0, 9.0, 24.0}) {
+    std::mt19937_64 rng(5);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    ImuBuffer imu;
+    const double sd_g = kGyroWhite * std::sqrt(kRate_hz), sd_a = kAccelWhite * std::sqrt(kRate_hz);
+    const Eigen::Vector3d b_g(0.0035, -0.0035, 0.0035);
+    for (int k = 0; k <= 200; ++k) {
+      ImuSample m;
+      m.t_ns = secondsToNs(k / kRate_hz);
+      m.w_b = Eigen::Vector3d(0.0, 0.0, rate_dps * M_PI / 180.0) + b_g + sd_g * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+      m.f_b = Eigen::Vector3d(0.0, 0.0, kG) + sd_a * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+      imu.push(m);
+    }
+    const bool still = imu.isStationary(secondsToNs(2.0), kWindow_s, kGyroThr, kAccelThr, kGyroWhite, kAccelWhite);
+    EXPECT_EQ(still, rate_dps == 0.0) << rate_dps << " deg/s";
+  }
+}
+
 }  // namespace
 }  // namespace rtfgo
