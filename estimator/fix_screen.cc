@@ -7,7 +7,7 @@ namespace rtfgo {
 
 std::optional<double> FixScreen::stepNis(TimeNs t_ns, const Eigen::Vector3d& z_w, const Eigen::Vector3d& p_ant_pred_w,
                                          const Eigen::Matrix3d& P_v_w) const {
-  if (options_.gnss_step_gate <= 0.0 || !previous_) return std::nullopt;
+  if (stepThreshold() <= 0.0 || !previous_) return std::nullopt;
   const double dt_s = nsToSeconds(t_ns - previous_->t_ns);
   if (dt_s <= 0.0 || dt_s > kMaxStepInterval_s) return std::nullopt;
   // δ = Δz − Δp̂: the receiver's error change over the step plus our displacement error.
@@ -25,11 +25,15 @@ std::optional<double> FixScreen::stepNis(TimeNs t_ns, const Eigen::Vector3d& z_w
 FixDecision FixScreen::decide(std::optional<double> abs_nis, std::optional<double> step_nis, double silent_s) {
   FixDecision d;
   d.step_nis = step_nis;
-  const bool step_off = options_.gnss_step_gate <= 0.0;
-  const bool step_fail = step_nis && *step_nis > options_.gnss_step_gate;
-  const bool consistent = step_off || (step_nis && !step_fail);
-  d.motion_verified = !step_off && step_nis && !step_fail;
-  last_step_failed_ = step_fail;
+  // The step test: a gate of its own (gnss_step_gate), or only the check of a
+  // re-anchor (gnss_reanchor_step_gate) when that gate is off.
+  const double step_thr = stepThreshold();
+  const bool step_off = step_thr <= 0.0;
+  const bool step_bad = step_nis && *step_nis > step_thr;
+  const bool step_fail = options_.gnss_step_gate > 0.0 && step_bad;  // rejects a fix the absolute gate passed
+  const bool consistent = step_off || (step_nis && !step_bad);
+  d.motion_verified = !step_off && step_nis && !step_bad;
+  last_step_failed_ = step_bad;
   if (silent_s > options_.reanchor_outage_s) {
     offset_run_ = 0;
     if (consistent || silent_s > 3.0 * options_.reanchor_outage_s) {
@@ -70,6 +74,10 @@ FixDecision FixScreen::decide(std::optional<double> abs_nis, std::optional<doubl
   }
   d.action = FixAction::kAccept;
   return d;
+}
+
+double FixScreen::stepThreshold() const {
+  return options_.gnss_step_gate > 0.0 ? options_.gnss_step_gate : options_.gnss_reanchor_step_gate;
 }
 
 void FixScreen::remember(TimeNs t_ns, const Eigen::Vector3d& z_w, const Eigen::Vector3d& p_ant_est_w) {

@@ -69,6 +69,10 @@ class FixScreen {
   static constexpr double kMaxStepInterval_s = 2.0;  // longer steps are not tested
 
  private:
+  // χ²(3) threshold of the step test: gnss_step_gate when that gate is on, else
+  // gnss_reanchor_step_gate (the step then only decides whether a run of absolute-gate
+  // failures may re-anchor); <= 0: no step test at all.
+  double stepThreshold() const;
   struct Previous {
     TimeNs t_ns = 0;
     Eigen::Vector3d z_w = Eigen::Vector3d::Zero();

@@ -72,6 +72,7 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.real("gnss_chi2_gate", o.gnss_chi2_gate, "1 (<= 0: off)", Rule::kFinite);
   v.integer("gnss_gate_max_consecutive", o.gnss_gate_max_consecutive, "fixes", 0);
   v.real("gnss_step_gate", o.gnss_step_gate, "1 (<= 0: off)", Rule::kFinite);
+  v.real("gnss_reanchor_step_gate", o.gnss_reanchor_step_gate, "1 (<= 0: off)", Rule::kFinite);
   v.real("gnss_step_sigma_h_m", o.gnss_step_sigma_h_m, "m/sqrt(s)", Rule::kPositive);
   v.real("gnss_step_sigma_u_m", o.gnss_step_sigma_u_m, "m/sqrt(s)", Rule::kPositive);
   v.real("gnss_noise_scale_time_s", o.gnss_noise_scale_time_s, "s (<= 0: off)", Rule::kFinite);

@@ -48,6 +48,7 @@ std::vector<Binding> bindings(EstimatorOptions& o) {
       {"gnss_chi2_gate", Kind::kReal, &o.gnss_chi2_gate},
       {"gnss_gate_max_consecutive", Kind::kInt, &o.gnss_gate_max_consecutive},
       {"gnss_step_gate", Kind::kReal, &o.gnss_step_gate},
+      {"gnss_reanchor_step_gate", Kind::kReal, &o.gnss_reanchor_step_gate},
       {"gnss_step_sigma_h_m", Kind::kReal, &o.gnss_step_sigma_h_m},
       {"gnss_step_sigma_u_m", Kind::kReal, &o.gnss_step_sigma_u_m},
       {"gnss_noise_scale_time_s", Kind::kReal, &o.gnss_noise_scale_time_s},

@@ -52,6 +52,7 @@ EstimatorOptions allChanged() {
   o.gnss_chi2_gate = -1.0;
   o.gnss_gate_max_consecutive = 7;
   o.gnss_step_gate = 9.0;
+  o.gnss_reanchor_step_gate = 30.0;
   o.gnss_step_sigma_h_m = 0.7;
   o.gnss_step_sigma_u_m = 1.3;
   o.gnss_noise_scale_time_s = 25.0;

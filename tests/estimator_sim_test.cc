@@ -260,10 +260,17 @@ TEST(EstimatorSim, DriftingReceiverIsRejectedByTheStepTest) {
   o.gnss_step_sigma_u_m = 2.0;
   const SimRun screened = runSim(d, o);
   o.gnss_step_gate = 0.0;
+  const SimRun checked = runSim(d, o);  // the step test only checks re-anchors (the default)
+  o.gnss_reanchor_step_gate = 0.0;
   const SimRun plain = runSim(d, o);
+  std::printf("6 m/s drift: max error %.2f m step gate, %.2f m re-anchor check only, %.2f m neither\n", maxError(screened),
+              maxError(checked), maxError(plain));
   EXPECT_GE(screened.counters.gnss_gated, drifted * 8 / 10);
   EXPECT_LT(maxError(screened), 8.0);
   EXPECT_GT(maxError(plain), 3.0 * maxError(screened));
+  // Without the check the drift re-anchors the window at a drifted fix.
+  EXPECT_GT(plain.counters.resets, checked.counters.resets);
+  EXPECT_LT(maxError(checked), 0.5 * maxError(plain));
   // Clean fixes are not what the step test throws away.
   EXPECT_LE(screened.counters.gnss_gated, drifted + 5);
 }
@@ -288,6 +295,7 @@ TEST(EstimatorSim, AnOptimisticReceiverIsDownWeighted) {
   }
   EstimatorOptions o = matchedOptions(d);
   o.gnss_noise_scale_time_s = 0.0;
+  o.gnss_reanchor_step_gate = 0.0;  // plain: runs of gate failures re-anchor
   const SimRun plain = runSim(d, o);
   o.gnss_noise_scale_time_s = 15.0;
   const SimRun scaled = runSim(d, o);

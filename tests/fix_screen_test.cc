@@ -27,6 +27,7 @@ TEST(FixScreen, StepNisNeedsARecentPreviousFix) {
   EXPECT_FALSE(s.stepNis(3 * kNsPerS, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), kPv));  // > 2 s
   EstimatorOptions off = screenOptions();
   off.gnss_step_gate = 0.0;
+  off.gnss_reanchor_step_gate = 0.0;
   FixScreen t(off);
   t.remember(0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   EXPECT_FALSE(t.stepNis(kNsPerS, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), kPv));
@@ -99,12 +100,35 @@ TEST(FixScreen, LongSilenceReanchorsAtAConsistentFix) {
 TEST(FixScreen, StepTestOffKeepsTheGateOnlyPolicy) {
   EstimatorOptions o = screenOptions();
   o.gnss_step_gate = 0.0;
+  o.gnss_reanchor_step_gate = 0.0;
   FixScreen s(o);
   EXPECT_EQ(s.decide(100.0, std::nullopt, 1.0).action, FixAction::kReject);
   EXPECT_EQ(s.decide(100.0, std::nullopt, 2.0).action, FixAction::kReject);
   EXPECT_EQ(s.decide(100.0, std::nullopt, 3.0).action, FixAction::kReanchor);
   EXPECT_EQ(s.decide(1.0, std::nullopt, 31.0).action, FixAction::kReanchor);  // silent: next fix
   EXPECT_EQ(s.decide(1.0, std::nullopt, 1.0).action, FixAction::kAccept);
+}
+
+// Step gate off, re-anchor check on (the default): the step test rejects nothing,
+// but a run of absolute-gate failures re-anchors only if the fixes move like the IMU.
+TEST(FixScreen, ReanchorCheckAloneNeedsStepConsistentFixes) {
+  EstimatorOptions o = screenOptions();
+  o.gnss_step_gate = 0.0;
+  o.gnss_reanchor_step_gate = 16.27;
+  FixScreen s(o);
+  // A fix inside the absolute gate is accepted whatever its step.
+  EXPECT_EQ(s.decide(1.0, 500.0, 1.0).action, FixAction::kAccept);
+  // Drifting away (step NIS 500): rejected, never re-anchored at.
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(s.decide(100.0, 500.0, 1.0 + k).action, FixAction::kReject) << k;
+  // Offset but moving with us (step NIS 1): the third re-anchors.
+  EXPECT_EQ(s.decide(100.0, 1.0, 1.0).action, FixAction::kReject);
+  EXPECT_EQ(s.decide(100.0, 1.0, 2.0).action, FixAction::kReject);
+  EXPECT_EQ(s.decide(100.0, 1.0, 3.0).action, FixAction::kReanchor);
+  // No step known (previous fix too old): no re-anchor on the offset run.
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(s.decide(100.0, std::nullopt, 1.0 + k).action, FixAction::kReject) << k;
+  // The step test runs with the re-anchor threshold.
+  s.remember(0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  EXPECT_TRUE(s.stepNis(kNsPerS, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), kPv));
 }
 
 }  // namespace

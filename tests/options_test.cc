@@ -52,6 +52,7 @@ std::vector<Case> cases() {
       {"gnss_chi2_gate", [](O o) { o.gnss_chi2_gate = -1.0; }, [](O o) { o.gnss_chi2_gate = kNan; }},
       {"gnss_gate_max_consecutive", [](O o) { o.gnss_gate_max_consecutive = 0; }, [](O o) { o.gnss_gate_max_consecutive = -1; }},
       {"gnss_step_gate", [](O o) { o.gnss_step_gate = -1.0; }, [](O o) { o.gnss_step_gate = kNan; }},
+      {"gnss_reanchor_step_gate", [](O o) { o.gnss_reanchor_step_gate = 0.0; }, [](O o) { o.gnss_reanchor_step_gate = kNan; }},
       {"gnss_step_sigma_h_m", [](O o) { o.gnss_step_sigma_h_m = 0.3; }, [](O o) { o.gnss_step_sigma_h_m = 0.0; }},
       {"gnss_step_sigma_u_m", [](O o) { o.gnss_step_sigma_u_m = 0.6; }, [](O o) { o.gnss_step_sigma_u_m = -1.0; }},
       {"gnss_noise_scale_time_s", [](O o) { o.gnss_noise_scale_time_s = 0.0; }, [](O o) { o.gnss_noise_scale_time_s = kInf; }},

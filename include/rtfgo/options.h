@@ -46,6 +46,7 @@ struct EstimatorOptions {
   double gnss_chi2_gate = 16.27;          // chi^2(3) gate of a fix vs prediction (p=0.999); <=0 off
   int gnss_gate_max_consecutive = 2;      // after this many step-consistent rejections in a row, re-anchor at the next, fixes
   double gnss_step_gate = 0.0;            // chi^2(3) gate of the fix-to-fix step vs the predicted step (16.27: p=0.999); <=0 off
+  double gnss_reanchor_step_gate = 16.27;  // with the step gate off: chi^2(3) step test a re-anchor needs (fixes moving like the IMU); <=0 off
   double gnss_step_sigma_h_m = 0.4;       // horizontal drift rate of the receiver's error allowed by the step test, m/sqrt(s)
   double gnss_step_sigma_u_m = 0.8;       // vertical drift rate of the receiver's error allowed by the step test, m/sqrt(s)
   double gnss_noise_scale_time_s = 15.0;  // time constant of the online receiver-covariance scale (estimator/gnss_noise_scale.h), s; <=0 off
