@@ -11,6 +11,10 @@
 // linearized recursion (P_j = B⁻¹(A P_i Aᵀ + I)B⁻ᵀ from the whitened IMU+bias
 // Jacobians, then a Kalman update per measurement); it feeds chi^2 gating and
 // the covariance of the outputs without an expensive marginal covariance solve.
+//
+// Implemented in smoother.cc (window, prediction, outputs), smoother_factors.cc
+// (measurement factors), smoother_solve.cc (solve, batch refinement) and
+// smoother_marginalize.cc; Node and FactorRecord: smoother_internal.h.
 #pragma once
 
 #include <ceres/ceres.h>

@@ -19,7 +19,7 @@ constexpr double kRate_hz = 100.0;
 // The estimator's defaults: white noise densities, detector thresholds, window.
 constexpr double kGyroWhite = 0.003, kAccelWhite = 0.03;
 constexpr double kGyroThr = 0.02, kAccelThr = 0.3, kWindow_s = 0.5;
-constexpr double kZuptMaxAccel_mps2 = 0.15;  // estimator.cc
+constexpr double kZuptMaxAccel_mps2 = 0.15;  // estimator/zupt_decision.cc
 
 // 100 Hz samples of a vehicle on a 2 deg slope, heading 30 deg: standing until
 // t_move_s, then accelerating forward at accel_mps2 (along the slope). Engine

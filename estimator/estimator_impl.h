@@ -1,0 +1,86 @@
+// Estimator::Impl, the session state behind the public Estimator (private to
+// estimator/). Its member functions live by concept in
+//   estimator.cc         the public API and the processing loop
+//   estimator_fix.cc     per-fix handling: screening, re-anchor, reset, mount calibration
+//   estimator_nodes.cc   nodes (GNSS epoch, outage) and the IMU propagation from the newest one
+//   estimator_output.cc  output building (current, smoothed, final estimates)
+// with the stateless pieces in gnss_measurement.h and zupt_decision.h.
+#pragma once
+
+#include <deque>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "estimator/fix_screen.h"
+#include "estimator/geodesy.h"
+#include "estimator/gnss_noise_scale.h"
+#include "estimator/imu_buffer.h"
+#include "estimator/initializer.h"
+#include "estimator/mount_calibration.h"
+#include "estimator/smoother.h"
+#include "rtfgo/estimator.h"
+
+namespace rtfgo {
+
+struct Estimator::Impl {
+  explicit Impl(const EstimatorOptions& o)
+      : options(o), screen(o), noise_scale(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
+
+  EstimatorOptions options;
+  FixScreen screen;  // absolute chi^2 gate + fix-to-fix step test (fix_screen.h)
+  GnssNoiseScale noise_scale;  // online receiver-covariance scale (gnss_noise_scale.h); kept across resets
+  MountCalibration mount;  // online R_v_b refinement for the NHC (mount_calibration.h)
+  std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;  // previous accepted fix (antenna, world)
+  LocalFrame frame;
+  Eigen::Vector3d g_w = Eigen::Vector3d(0, 0, -9.80665);
+  ImuBuffer imu;
+  std::unique_ptr<Initializer> init;
+  std::unique_ptr<FixedLagSmoother> smoother;
+  std::deque<GnssFix> pending;
+  TimeNs last_fix_t_ns = std::numeric_limits<TimeNs>::min();     // newest fix received
+  TimeNs last_accepted_fix_t_ns = std::numeric_limits<TimeNs>::min();
+  bool newest_node_fused = false;
+  int consecutive_high_nis = 0;
+  int fixes_since_start = 0;  // accepted fixes since the last (re)initialization
+  std::deque<InitFix> recent_fixes;  // last fixes received (accepted or not), for re-anchoring
+  std::shared_ptr<Preintegration> prop;  // newest node -> newest IMU sample
+  Counters counters;
+  UpdateSummary last_summary;
+  double newest_state_cost = 0.0;  // the newest node's own cost after the last update (EstimateLatency::state_cost)
+  std::optional<Estimate> finished_at;  // the current estimate when finish() ended the stream
+  std::vector<Estimate> smoothed_out;
+  std::vector<Estimate> finals;
+
+  // estimator.cc
+  void process(std::vector<UpdateSummary>* out);
+
+  // estimator_fix.cc
+  void processFix(const GnssFix& fix, std::vector<UpdateSummary>* out);
+  GnssMeasurement applyFix(const GnssFix& fix, std::vector<UpdateSummary>* out);
+  void reanchor(const GnssFix& fix, const GnssMeasurement& m, const std::string& why, bool velocity_from_fixes,
+                UpdateSummary* summary);
+  void reset(const std::string& why, UpdateSummary* summary);
+  void calibrateMount(TimeNs t_ns, const Eigen::Vector3d& z_w);
+
+  // estimator_nodes.cc
+  void addNode(TimeNs t_ns, const std::optional<GnssMeasurement>& gnss, bool is_gnss_epoch, UpdateSummary* summary,
+               std::shared_ptr<Preintegration> pre = nullptr);
+  void addOutageNodes(TimeNs until_ns, std::vector<UpdateSummary>* out);
+  bool silentTooLong(TimeNs t_ns) const;
+  Eigen::Vector3d earthRateBody() const;
+  double timeOffset() const { return smoother ? smoother->timeOffset() : options.time_offset_s; }
+  Eigen::Vector3d antennaAtFix(const NavState& x, const Eigen::Vector3d& w_b) const;
+  void resetPropagation();
+  std::shared_ptr<Preintegration> preintegrate(TimeNs t1_ns) const;
+
+  // estimator_output.cc
+  Estimate toEstimate(const NavState& x, const Matrix15d& P, EstimateStatus status, EstimateKind kind) const;
+  void collectOutputs(TimeNs unbridged_after_ns = std::numeric_limits<TimeNs>::min());
+  void releaseWindow();
+};
+
+}  // namespace rtfgo
