@@ -36,7 +36,11 @@ FixDecision FixScreen::decide(std::optional<double> abs_nis, std::optional<doubl
   last_step_failed_ = step_bad;
   if (silent_s > options_.reanchor_outage_s) {
     offset_run_ = 0;
-    if (consistent || silent_s > 3.0 * options_.reanchor_outage_s) {
+    // After an outage the previous fix is too old for a step (unknown): the gate waits
+    // for a verified step, the check alone does not hold the re-anchor back.
+    const bool check_only = options_.gnss_step_gate <= 0.0;
+    const bool outage_ok = consistent || (!step_nis && check_only);
+    if (outage_ok || silent_s > 3.0 * options_.reanchor_outage_s) {
       d.action = FixAction::kReanchor;
       d.reason = "no accepted fix for " + std::to_string(silent_s) + " s";
     } else {

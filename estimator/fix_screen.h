@@ -14,16 +14,21 @@
 //    each step inside the absolute gate) long before the absolute gate does.
 //
 // Decision (fixes are "step-consistent" when the step test passes on a known step,
-// or the step test is off):
+// or the step test is off). The step test runs as a gate (gnss_step_gate > 0) or, by
+// default, only as the check of a re-anchor (gnss_reanchor_step_gate):
 //   absolute pass, step pass or unknown     -> accept
-//   absolute pass, step fail                -> reject (drift or jump; a fix that failed the
-//                                              step test is no reference for the next step)
+//   absolute pass, step fail                -> gate: reject (drift or jump); check only:
+//                                              accept. Either way a fix that failed the
+//                                              step test is no reference for the next step
 //   absolute fail, step-consistent          -> reject; after gnss_gate_max_consecutive such
 //                                              fixes in a row the prediction is what is wrong:
-//                                              re-anchor at the fix
+//                                              re-anchor at the fix (the run needs known
+//                                              steps: fixes at most kMaxStepInterval_s apart)
 //   absolute fail, not step-consistent      -> reject (the receiver, not the IMU, moved)
-//   silent for reanchor_outage_s            -> re-anchor at the first step-consistent fix
-//                                              (at any fix after 3 x reanchor_outage_s)
+//   silent for reanchor_outage_s            -> re-anchor at the first step-consistent fix; in
+//                                              check-only mode an unknown step (the usual
+//                                              case after an outage) counts as consistent;
+//                                              at any fix after 3 x reanchor_outage_s
 #pragma once
 
 #include <Eigen/Core>

@@ -63,7 +63,8 @@ bool ImuBuffer::mean(TimeNs t0_ns, TimeNs t1_ns, Eigen::Vector3d* f_b, Eigen::Ve
 }
 
 bool ImuBuffer::isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps, double accel_thr_mps2,
-                             double gyro_white_radps_sqrthz, double accel_white_mps2_sqrthz) const {
+                             double gyro_white_radps_sqrthz, double accel_white_mps2_sqrthz,
+                             const Eigen::Vector3d& w_bias_b) const {
   const TimeNs t0 = t_ns - secondsToNs(window_s);
   double sum = 0.0, sum2 = 0.0, sum_w2 = 0.0;
   Eigen::Vector3d sum_w = Eigen::Vector3d::Zero();
@@ -87,12 +88,12 @@ bool ImuBuffer::isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps
   const double rate_hz = t_last > t_first ? (n - 1) / nsToSeconds(t_last - t_first) : 0.0;
   const double gyro_thr = std::max(gyro_thr_radps, 3.0 * std::sqrt(3.0) * gyro_white_radps_sqrthz * std::sqrt(rate_hz));
   const double accel_thr = std::max(accel_thr_mps2, 3.0 * accel_white_mps2_sqrthz * std::sqrt(rate_hz));
-  // The rms rate tests the noise; a steady turn is quiet too (a 9 deg/s turn passes the
-  // rms test of a 0.003 rad/s/sqrt(Hz) gyro at 100 Hz), so the mean rate must be
-  // small as well: at rest it is the gyro bias (+ Earth rate), below gyro_thr_radps,
-  // with the noise of a mean of n samples on top.
+  // The rms rate tests the noise; a steady turn is quiet too (rms² = ω² + 3σ², so turns
+  // up to ~8 deg/s pass the rms test of a 0.003 rad/s/sqrt(Hz) gyro at 100 Hz), so the
+  // mean rate, less the bias estimate, must be small as well: at rest it is the bias
+  // error (+ Earth rate), below gyro_thr_radps, with the noise of a mean of n samples.
   const double mean_w_thr = gyro_thr_radps + 3.0 * std::sqrt(3.0) * gyro_white_radps_sqrthz * std::sqrt(rate_hz / n);
-  return std::sqrt(sum_w2 / n) < gyro_thr && (sum_w / n).norm() < mean_w_thr && std::sqrt(var) < accel_thr;
+  return std::sqrt(sum_w2 / n) < gyro_thr && (sum_w / n - w_bias_b).norm() < mean_w_thr && std::sqrt(var) < accel_thr;
 }
 
 double ImuBuffer::horizontalAccel(TimeNs t_ns, double window_s, const Eigen::Quaterniond& q_w_b,

@@ -39,11 +39,12 @@ class ImuBuffer {
   // Stationary detector over [t - window, t]: rms gyro norm below the gyro threshold
   // and the std of |f| below the accel threshold, each threshold at least 3x the
   // white noise expected at the buffer's sample rate (noise densities given), so a
-  // noisy IMU at rest is still recognized; and the mean rate below gyro_thr_radps
-  // (plus 3x the noise of the mean), so a steady turn is not. False if the window
-  // holds too few samples.
+  // noisy IMU at rest is still recognized; and the mean rate less w_bias_b (the gyro
+  // bias estimate, zero if none) below gyro_thr_radps (plus 3x the noise of the mean),
+  // so a steady turn is not. False if the window holds too few samples.
   bool isStationary(TimeNs t_ns, double window_s, double gyro_thr_radps, double accel_thr_mps2,
-                    double gyro_white_radps_sqrthz = 0.0, double accel_white_mps2_sqrthz = 0.0) const;
+                    double gyro_white_radps_sqrthz = 0.0, double accel_white_mps2_sqrthz = 0.0,
+                    const Eigen::Vector3d& w_bias_b = Eigen::Vector3d::Zero()) const;
 
   // Horizontal acceleration over [t - window, t] seen through an attitude: the mean
   // specific force, bias-corrected, rotated to the world and plus gravity,

@@ -103,7 +103,6 @@ void FixedLagSmoother::addFactor(ceres::CostFunction* cost, ceres::LossFunction*
   rec->rid = problem_->AddResidualBlock(cost, loss, ptrs);
   rec->cost = cost;
   rec->loss = loss;
-  rec->gnss_loss = dynamic_cast<ceres::LossFunctionWrapper*>(loss);
   rec->blocks = std::move(blocks);
   rec->pre = std::move(pre);
   factors_.push_back(std::move(rec));

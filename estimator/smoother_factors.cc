@@ -9,6 +9,8 @@
 #include "estimator/factors/gnss_velocity_factor.h"
 #include "estimator/factors/motion_factors.h"
 #include "estimator/math/so3.h"
+#include <cmath>
+
 #include "estimator/smoother.h"
 #include "estimator/smoother_internal.h"
 
@@ -40,6 +42,8 @@ void FixedLagSmoother::addGnssPositionFactor(Node* n, const GnssMeasurement& g) 
   } else {
     addFactor(new GnssPositionFactor(g.z_w, g.cov_w_m2, l_b_ant), loss, {{n, BlockKind::kPose}});
   }
+  factors_.back()->gnss_loss = loss;  // the batch refinement swaps position losses only
+  factors_.back()->gnss_sigma_m = std::sqrt(g.cov_w_m2.trace() / 3.0);
 }
 
 void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurement>& gnss, bool zupt,

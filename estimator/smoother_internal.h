@@ -43,7 +43,8 @@ struct FixedLagSmoother::FactorRecord {
   ceres::ResidualBlockId rid = nullptr;
   const ceres::CostFunction* cost = nullptr;
   const ceres::LossFunction* loss = nullptr;
-  ceres::LossFunctionWrapper* gnss_loss = nullptr;  // GNSS factors: the loss the batch refinement swaps
+  ceres::LossFunctionWrapper* gnss_loss = nullptr;  // GNSS position factors: the loss the batch refinement swaps
+  double gnss_sigma_m = 0.0;                         // ... and the fix's rms per-axis sigma, m
   std::vector<std::pair<Node*, BlockKind>> blocks;
   std::shared_ptr<Preintegration> pre;  // IMU factors only (for re-integration)
   bool touches(const Node* n) const {

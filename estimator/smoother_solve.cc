@@ -107,42 +107,56 @@ bool FixedLagSmoother::solve(UpdateSummary* summary) {
 
 // Batch refinement (lag inf). The window solves use a convex loss (Huber) because a
 // filter cannot come back to a fix it ignored; the batch has the whole trajectory, so
-// its last solve may use a redescending Cauchy loss, ρ(s) = c² log(1 + s/c²) on the
-// whitened s = |r|², weight 1/(1 + s/c²): fixes the IMU trajectory disproves stop
-// pulling (the M8T's 100 m ramps, canyon jumps). A redescending loss has local
-// minima, so the scale comes down by graduated non-convexity (Black & Rangarajan
-// 1996; Yang et al., RA-L 2020): c = 4c_f, 2c_f, c_f, each solve warm-started from the
-// one before, the first from the Huber solution.
+// its last solve may use a redescending Cauchy loss on the GNSS position factors,
+// ρ(s) = c² log(1 + s/c²) on the whitened s = |r|², weight 1/(1 + s/c²): fixes the
+// IMU trajectory disproves stop pulling (the M8T's 100 m ramps, canyon jumps). A
+// redescending loss has local minima; what keeps it near the right one is the warm
+// start from the window's own (Huber) solution and a continuation in the scale,
+// c = 4c_f, 2c_f, c_f, each solve starting from the one before (in the spirit of
+// graduated non-convexity, Black & Rangarajan 1996, without its convex first stage).
+// Per fix the scale is at least batch_refine_min_scale_m / σ_fix: a residual of a few
+// centimetres is no outlier, however small the receiver's (floored) σ.
 FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust() {
   RefineResult result;
   const double c_final = options_.batch_refine_cauchy_scale;
-  if (!(c_final > 0.0) || !std::isinf(options_.lag_s) || nodes_.size() < 2) return result;
-  // A failed stage leaves the Huber solution, untouched.
+  if (!(c_final > 0.0) || !std::isinf(options_.lag_s) || options_.gnss_loss == RobustLoss::kNone ||
+      nodes_.size() < 2) {
+    return result;
+  }
+  // A failed stage leaves the window's solution, untouched.
   std::vector<std::pair<double*, int>> blocks;
   for (auto& n : nodes_) blocks.insert(blocks.end(), {{n->pose, kPoseSize}, {n->sb, kSpeedBiasSize}});
   if (lever_) blocks.emplace_back(lever_->lever, kLeverArmSize);
   if (time_offset_) blocks.emplace_back(time_offset_->td, kTimeOffsetSize);
   std::vector<double> saved_values;
   for (const auto& [ptr, size] : blocks) saved_values.insert(saved_values.end(), ptr, ptr + size);
-  std::vector<ceres::LossFunctionWrapper*> losses;
+  auto allFinite = [&blocks]() {
+    return std::all_of(blocks.begin(), blocks.end(), [](const auto& b) {
+      return std::all_of(b.first, b.first + b.second, [](double x) { return std::isfinite(x); });
+    });
+  };
+  std::vector<std::pair<ceres::LossFunctionWrapper*, double>> losses;  // GNSS position factors, fix σ
   for (auto& f : factors_) {
-    if (f->gnss_loss != nullptr) losses.push_back(f->gnss_loss);
+    if (f->gnss_loss != nullptr) losses.emplace_back(f->gnss_loss, f->gnss_sigma_m);
   }
   const EstimatorOptions saved_options = options_;
   options_.max_iterations = kRefineIterations;
   options_.max_solve_time_s = kRefineSolveTime_s;
   bool ok = !losses.empty();
   for (double c = 4.0 * c_final; ok && c >= c_final * 0.99; c *= 0.5) {
-    for (ceres::LossFunctionWrapper* l : losses) l->Reset(new ceres::CauchyLoss(c), ceres::TAKE_OWNERSHIP);
+    for (auto& [loss, sigma_m] : losses) {
+      const double c_fix = sigma_m > 0.0 ? std::max(c, options_.batch_refine_min_scale_m / sigma_m) : c;
+      loss->Reset(new ceres::CauchyLoss(c_fix), ceres::TAKE_OWNERSHIP);
+    }
+    reintegrateIfNeeded();  // the whole trajectory may move the biases past the threshold
     UpdateSummary s;
-    ok = solve(&s) && s.solver_usable;
-    for (auto& n : nodes_) ok = ok && Eigen::Map<const Eigen::Matrix<double, kPoseSize, 1>>(n->pose).allFinite() &&
-                                 Eigen::Map<const Eigen::Matrix<double, kSpeedBiasSize, 1>>(n->sb).allFinite();
+    ok = solve(&s) && s.solver_usable && allFinite();
     result.iterations += s.iterations;
     ++result.stages;
   }
   options_ = saved_options;
-  for (ceres::LossFunctionWrapper* l : losses) l->Reset(makeGnssLoss(), ceres::TAKE_OWNERSHIP);
+  // Back to the configured loss: the released states' state_cost is evaluated with it.
+  for (auto& [loss, sigma_m] : losses) loss->Reset(makeGnssLoss(), ceres::TAKE_OWNERSHIP);
   if (!ok) {
     auto it = saved_values.begin();
     for (const auto& [ptr, size] : blocks) {

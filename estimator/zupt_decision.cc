@@ -18,7 +18,8 @@ constexpr double kZuptMaxAccel_mps2 = 0.15;
 // The zero-velocity decision for a new node at t (`pre`: newest node -> t). All of:
 //  * a slow newest state (< kZuptMaxSpeed_mps): constant-velocity driving on a
 //    smooth road is as quiet as standing still for the IMU alone;
-//  * a quiet IMU over init_static_s (ImuBuffer::isStationary: gyro rms, std of |f|);
+//  * a quiet IMU over init_static_s (ImuBuffer::isStationary: gyro rms and mean rate
+//    less the estimated b_g, std of |f|);
 //  * a slow IMU prediction at t (< kZuptMaxSpeed_mps);
 //  * no horizontal acceleration through the predicted attitude and accel bias
 //    (ImuBuffer::horizontalAccel over init_static_s below kZuptMaxAccel_mps2, or 3x
@@ -32,7 +33,8 @@ bool stationaryAt(const FixedLagSmoother& smoother, const ImuBuffer& imu, const 
   const double window_s = options.init_static_s;
   if (smoother.newest().v_w.norm() >= kZuptMaxSpeed_mps ||
       !imu.isStationary(t_ns, window_s, options.stationary_gyro_radps, options.stationary_accel_mps2,
-                        options.imu.gyro_white_radps_sqrthz, options.imu.accel_white_mps2_sqrthz)) {
+                        options.imu.gyro_white_radps_sqrthz, options.imu.accel_white_mps2_sqrthz,
+                        smoother.newest().b_g)) {
     return false;
   }
   NavState x_pred;

@@ -54,6 +54,7 @@ std::vector<Binding> bindings(EstimatorOptions& o) {
       {"gnss_noise_scale_time_s", Kind::kReal, &o.gnss_noise_scale_time_s},
       {"gnss_noise_scale_max", Kind::kReal, &o.gnss_noise_scale_max},
       {"batch_refine_cauchy_scale", Kind::kReal, &o.batch_refine_cauchy_scale},
+      {"batch_refine_min_scale_m", Kind::kReal, &o.batch_refine_min_scale_m},
       {"gnss_noise_scale_correlation", Kind::kBool, &o.gnss_noise_scale_correlation},
       {"gnss_velocity", Kind::kBool, &o.gnss_velocity},
       {"gnss_velocity_cov_scale", Kind::kReal, &o.gnss_velocity_cov_scale},

@@ -297,6 +297,7 @@ TEST(EstimatorSim, AnOptimisticReceiverIsDownWeighted) {
   o.gnss_noise_scale_time_s = 0.0;
   o.gnss_reanchor_step_gate = 0.0;  // plain: runs of gate failures re-anchor
   const SimRun plain = runSim(d, o);
+  o.gnss_reanchor_step_gate = EstimatorOptions{}.gnss_reanchor_step_gate;
   o.gnss_noise_scale_time_s = 15.0;
   const SimRun scaled = runSim(d, o);
   const double rmse_plain = rmsePosition(d, plain.fused, after), rmse_scaled = rmsePosition(d, scaled.fused, after);
@@ -415,7 +416,8 @@ namespace {
 // for 15 s (a coasting receiver filter, as the M8T's, slowed down to stay inside the
 // chi^2 gate), stating its usual 1 m. The Huber batch follows the ramp partly; the
 // Cauchy re-solve of the whole trajectory sees the IMU disprove it and drops those
-// fixes. The price is efficiency on honest fixes: at c = 0.5 sigma (this simulator
+// fixes (the per-fix floor batch_refine_min_scale_m, 0.2 m, is below these 1 m sigmas).
+// The price is efficiency on honest fixes: at c = 0.5 sigma (this simulator
 // states true sigmas, gnss_cov_scale 1) the Cauchy weight of a 1-sigma residual is
 // 0.2, batch RMSE on clean fixes +25 % (c 0.7: +13 %, c 1.0: +5 %; ramp 0.86 / 1.00 / 1.33 m).
 TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
@@ -459,6 +461,14 @@ TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
               e_huber, e_refined, c_huber, c_refined);
   EXPECT_LT(e_refined, 0.5 * e_huber);
   EXPECT_LT(c_refined, 1.4 * c_huber);
+  // A per-fix floor on the scale far above the ramp (100 m) leaves nothing to cut.
+  o.batch_refine_min_scale_m = 100.0;
+  EXPECT_GT(rampRmse(d, runSim(d, o)), 0.8 * e_huber);
+  o.batch_refine_min_scale_m = EstimatorOptions{}.batch_refine_min_scale_m;
+  // No robust loss configured: none in the refinement either.
+  o.gnss_loss = RobustLoss::kNone;
+  EXPECT_EQ(runSim(d, o).counters.refinements, 0);
+  o.gnss_loss = RobustLoss::kHuber;
   // Fixed lag: no refinement (its window cannot revisit what it marginalized).
   o.lag_s = 10.0;
   o.smoothing_latency = 0;

@@ -129,6 +129,10 @@ TEST(FixScreen, ReanchorCheckAloneNeedsStepConsistentFixes) {
   // The step test runs with the re-anchor threshold.
   s.remember(0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   EXPECT_TRUE(s.stepNis(kNsPerS, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), kPv));
+  // After an outage (no step known) the first fix re-anchors; a known drifting step does not.
+  EXPECT_EQ(s.decide(1.0, std::nullopt, 31.0).action, FixAction::kReanchor);
+  EXPECT_EQ(s.decide(1.0, 500.0, 31.0).action, FixAction::kReject);
+  EXPECT_EQ(s.decide(1.0, 500.0, 91.0).action, FixAction::kReanchor);
 }
 
 }  // namespace

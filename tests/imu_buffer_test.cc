@@ -132,5 +132,25 @@ TEST(ImuBuffer, SteadyTurnIsNotStationary) {
   }
 }
 
+// A gyro bias above the threshold (0.054 rad/s, a poor MEMS) fails the mean test unless
+// the bias estimate is given (ZUPT passes the smoother's b_g).
+TEST(ImuBuffer, LargeGyroBiasNeedsItsEstimate) {
+  std::mt19937_64 rng(6);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  ImuBuffer imu;
+  const double sd_g = kGyroWhite * std::sqrt(kRate_hz), sd_a = kAccelWhite * std::sqrt(kRate_hz);
+  const Eigen::Vector3d b_g(0.05, 0.0, -0.02);
+  for (int k = 0; k <= 200; ++k) {
+    ImuSample m;
+    m.t_ns = secondsToNs(k / kRate_hz);
+    m.w_b = b_g + sd_g * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    m.f_b = Eigen::Vector3d(0.0, 0.0, kG) + sd_a * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    imu.push(m);
+  }
+  const TimeNs t = secondsToNs(2.0);
+  EXPECT_FALSE(imu.isStationary(t, kWindow_s, kGyroThr, kAccelThr, kGyroWhite, kAccelWhite));
+  EXPECT_TRUE(imu.isStationary(t, kWindow_s, kGyroThr, kAccelThr, kGyroWhite, kAccelWhite, b_g));
+}
+
 }  // namespace
 }  // namespace rtfgo

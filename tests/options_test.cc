@@ -49,6 +49,7 @@ std::vector<Case> cases() {
       {"gnss_loss_scale", [](O o) { o.gnss_loss_scale = 2.5; }, [](O o) { o.gnss_loss_scale = -1.0; }},
       {"batch_refine_cauchy_scale", [](O o) { o.batch_refine_cauchy_scale = 0.0; },
        [](O o) { o.batch_refine_cauchy_scale = kInf; }},
+      {"batch_refine_min_scale_m", [](O o) { o.batch_refine_min_scale_m = 0.0; }, [](O o) { o.batch_refine_min_scale_m = -1.0; }},
       {"gnss_chi2_gate", [](O o) { o.gnss_chi2_gate = -1.0; }, [](O o) { o.gnss_chi2_gate = kNan; }},
       {"gnss_gate_max_consecutive", [](O o) { o.gnss_gate_max_consecutive = 0; }, [](O o) { o.gnss_gate_max_consecutive = -1; }},
       {"gnss_step_gate", [](O o) { o.gnss_step_gate = -1.0; }, [](O o) { o.gnss_step_gate = kNan; }},

@@ -43,6 +43,7 @@ struct EstimatorOptions {
   RobustLoss gnss_loss = RobustLoss::kHuber;
   double gnss_loss_scale = 1.0;           // robust loss scale on the whitened residual, sigma
   double batch_refine_cauchy_scale = 0.5; // batch (lag inf): final re-solve with a Cauchy loss of this scale, sigma; <=0 off
+  double batch_refine_min_scale_m = 0.2;  // ... whose scale per fix is at least this over the fix's sigma (cm-level residuals are no outliers), m
   double gnss_chi2_gate = 16.27;          // chi^2(3) gate of a fix vs prediction (p=0.999); <=0 off
   int gnss_gate_max_consecutive = 2;      // after this many step-consistent rejections in a row, re-anchor at the next, fixes
   double gnss_step_gate = 0.0;            // chi^2(3) gate of the fix-to-fix step vs the predicted step (16.27: p=0.999); <=0 off

@@ -165,6 +165,7 @@ int main(int argc, char** argv) {
     j["resets"] = res.resets;
     j["batch_refinements"] = res.refinements;
     j["batch_refine_iterations"] = res.refine_iterations;
+    j["batch_refinements_failed"] = res.refinements_failed;
     j["update_time_sums_s"] = {{"build", res.build_time_s}, {"solve", res.solve_time_s},
                                {"marginalization", res.marginalization_time_s}};
     j["solver_iterations"] = res.solver_iterations;
@@ -183,9 +184,9 @@ int main(int argc, char** argv) {
   }
   std::printf("rtfgo-replay: %zu IMU samples, %zu GNSS fixes (%zu gated, %zu resets), %zu outputs\n",
               res.imu_samples, res.gnss_fixes, res.gnss_gated, res.resets, res.outputs.size());
-  if (res.refinements > 0) {
-    std::printf("batch refinement (Cauchy %.2f): %zu windows, %zu iterations\n", res.options.batch_refine_cauchy_scale,
-                res.refinements, res.refine_iterations);
+  if (res.refinements + res.refinements_failed > 0) {
+    std::printf("batch refinement (Cauchy %.2f): %zu windows, %zu iterations, %zu failed (Huber solution kept)\n",
+                res.options.batch_refine_cauchy_scale, res.refinements, res.refine_iterations, res.refinements_failed);
   }
   std::printf("estimator wall time %.3f s; GNSS-epoch update mean %.3f ms, median %.3f ms, p99 %.3f ms\n",
               res.wall_time_s, mean_ms, 1e3 * percentile(res.update_times_s, 0.5),

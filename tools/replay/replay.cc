@@ -165,6 +165,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   res.resets = static_cast<std::size_t>(n.resets);
   res.refinements = static_cast<std::size_t>(n.refinements);
   res.refine_iterations = static_cast<std::size_t>(n.refine_iterations);
+  res.refinements_failed = static_cast<std::size_t>(n.refinements_failed);
   res.lever_arm_m = est.antennaLeverArm();
   res.mount_correction_rad = est.mountCorrection();
   res.time_offset_s = est.timeOffset();
