@@ -19,6 +19,7 @@ std::vector<Ablation> allAblations() {
       {"time_offset_off", "no online IMU-to-GNSS time offset estimate", R"({"estimate_time_offset": false})"},
       {"noise_scale_off", "no online estimate of the receiver's covariance understatement", R"({"gnss_noise_scale_time_s": 0.0})"},
       {"step_test_on", "fix-to-fix step test of the GNSS (gnss_step_gate 16.27)", R"({"gnss_step_gate": 16.27})"},
+      {"reanchor_check_off", "runs of gate failures re-anchor without the step check", R"({"gnss_reanchor_step_gate": 0.0})"},
   };
 }
 
