@@ -64,22 +64,17 @@ Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, Esti
 }
 
 void Estimator::Impl::collectOutputs(TimeNs unbridged_after_ns) {
-  for (const NodeOutput& n : smoother->takeSmoothed()) {
-    Estimate e = toEstimate(n.x, n.P, releasedStatus(n, unbridged_after_ns, options.max_propagation_s),
-                            EstimateKind::kSmoothed);
-    e.state_id = n.id;
-    e.latency.refined_epochs = n.refined_epochs;
-    e.latency.state_cost = n.state_cost;
-    smoothed_out.push_back(e);
-  }
-  for (const NodeOutput& n : smoother->takeFinal()) {
-    Estimate e = toEstimate(n.x, n.P, releasedStatus(n, unbridged_after_ns, options.max_propagation_s),
-                            EstimateKind::kFinal);
-    e.state_id = n.id;
-    e.latency.refined_epochs = n.refined_epochs;
-    e.latency.state_cost = n.state_cost;
-    finals.push_back(e);
-  }
+  auto release = [&](std::vector<NodeOutput> nodes, EstimateKind kind, std::vector<Estimate>* out) {
+    for (const NodeOutput& n : nodes) {
+      Estimate e = toEstimate(n.x, n.P, releasedStatus(n, unbridged_after_ns, options.max_propagation_s), kind);
+      e.state_id = n.id;
+      e.latency.refined_epochs = n.refined_epochs;
+      e.latency.state_cost = n.state_cost;
+      out->push_back(e);
+    }
+  };
+  release(smoother->takeSmoothed(), EstimateKind::kSmoothed, &smoothed_out);
+  release(smoother->takeFinal(), EstimateKind::kFinal, &finals);
 }
 
 // Ends the window (reset, re-anchor, end of stream): every node is released.
