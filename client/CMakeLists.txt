@@ -12,7 +12,8 @@ endif()
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-add_library(rtfgo_client SHARED client.cc http_transport.cc dds_transport.cc buffered_sender.cc wire.cc)
+add_library(rtfgo_client SHARED client.cc http_transport.cc dds_transport.cc dds_exchange.cc dds_reader.cc
+  buffered_sender.cc wire.cc)
 add_library(rtfgo::client ALIAS rtfgo_client)
 set_target_properties(rtfgo_client PROPERTIES EXPORT_NAME client
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

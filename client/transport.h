@@ -1,6 +1,6 @@
 // The transports behind rtfgo::Client (private to rtfgo_client): the same
 // operations over HTTP (client/http_transport.cc) and DDS
-// (client/dds_transport.cc). The Client owns the sequence numbers and the
+// (client/dds_transport.h). The Client owns the sequence numbers and the
 // subscriptions; a transport moves one request and does its retries.
 #pragma once
 

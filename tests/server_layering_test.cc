@@ -52,8 +52,9 @@ TEST(ServerLayering, EstimatorCoreHasNoTransportJsonOrDds) {
 TEST(ServerLayering, ServiceLayerHasNoHttpOrDds) {
   const std::vector<std::string> banned = {"httplib", "dds/", "dds.h", "rtfgo.h\"", "http_server", "dds_adapter",
                                            "json_codec"};
-  for (const char* f : {"service.h", "service.cc", "session.h", "session.cc", "session_manager.h",
-                        "session_manager.cc", "worker_pool.h", "worker_pool.cc", "service_types.h", "metrics.h"}) {
+  for (const char* f : {"service.h", "service.cc", "service_ingest.cc", "session.h", "session.cc",
+                        "session_manager.h", "session_manager.cc", "worker_pool.h", "worker_pool.cc",
+                        "service_types.h", "metrics.h"}) {
     const fs::path p = fs::path(root()) / "server" / f;
     ASSERT_TRUE(fs::exists(p)) << p;
     for (const std::string& o : offending(p, banned)) ADD_FAILURE() << o;

@@ -1,0 +1,270 @@
+// json_codec, request side: the bodies of POST /sessions and the ingest routes
+// parsed into service types (json_codec.h); the responses are encoded in
+// json_codec.cc.
+#include "server/json_codec.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+namespace rtfgo::server::json_codec {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+ServiceError bad(const std::string& field, const std::string& msg) {
+  return makeError(ErrorKind::kBadRequest, msg, field);
+}
+ServiceError invalid(const std::string& field, const std::string& msg) {
+  return makeError(ErrorKind::kInvalidValue, msg, field);
+}
+
+// A number, or "NaN"/"inf"/"-inf" given as a string (-> non-finite -> 422 later).
+bool number(const json& j, double* out) {
+  if (j.is_number()) {
+    *out = j.get<double>();
+    return true;
+  }
+  if (j.is_string()) {
+    const std::string& s = j.get_ref<const std::string&>();
+    if (s == "NaN" || s == "nan") *out = std::numeric_limits<double>::quiet_NaN();
+    else if (s == "inf" || s == "Infinity") *out = std::numeric_limits<double>::infinity();
+    else if (s == "-inf" || s == "-Infinity") *out = -std::numeric_limits<double>::infinity();
+    else return false;
+    return true;
+  }
+  return false;
+}
+
+// Reads obj[key] as a finite number; err set on failure.
+bool getNumber(const json& obj, const char* key, const std::string& at, double* out, ServiceError* err,
+               bool required = true) {
+  const auto it = obj.find(key);
+  if (it == obj.end()) {
+    if (required) *err = bad(at + key, "missing field");
+    return !required;
+  }
+  if (!number(*it, out)) {
+    *err = bad(at + key, "must be a number");
+    return false;
+  }
+  if (!std::isfinite(*out)) {
+    *err = invalid(at + key, "non-finite value");
+    return false;
+  }
+  return true;
+}
+
+bool getVector3(const json& obj, const char* key, const std::string& at, Eigen::Vector3d* out, ServiceError* err) {
+  const auto it = obj.find(key);
+  if (it == obj.end()) {
+    *err = bad(at + key, "missing field");
+    return false;
+  }
+  if (!it->is_array() || it->size() != 3) {
+    *err = bad(at + key, "must be an array of 3 numbers");
+    return false;
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (!number((*it)[static_cast<std::size_t>(k)], &(*out)[k])) {
+      *err = bad(at + key, "must be an array of 3 numbers");
+      return false;
+    }
+  }
+  if (!out->allFinite()) {
+    *err = invalid(at + key, "non-finite value");
+    return false;
+  }
+  return true;
+}
+
+bool getTime(const json& obj, const std::string& at, TimeNs* t_ns, ServiceError* err) {
+  if (const auto it = obj.find("t_ns"); it != obj.end()) {
+    if (it->is_number_unsigned() && it->get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX)) {
+      *err = invalid(at + "t_ns", "out of range");
+      return false;
+    }
+    if (!it->is_number_integer()) {
+      *err = bad(at + "t_ns", "must be an integer (GPS ns)");
+      return false;
+    }
+    *t_ns = it->get<std::int64_t>();
+    return true;
+  }
+  double t_s = 0.0;
+  if (obj.find("t_s") == obj.end()) {
+    *err = bad(at + "t_ns", "missing time (t_ns or t_s)");
+    return false;
+  }
+  if (!getNumber(obj, "t_s", at, &t_s, err)) return false;
+  if (std::abs(t_s) > 9.2e9) {
+    *err = invalid(at + "t_s", "out of range");
+    return false;
+  }
+  *t_ns = secondsToNs(t_s);
+  return true;
+}
+
+bool parseImu(const json& j, const std::string& at, ImuSample* s, ServiceError* err) {
+  if (!j.is_object()) {
+    *err = bad(at, "IMU sample must be an object");
+    return false;
+  }
+  return getTime(j, at + ".", &s->t_ns, err) && getVector3(j, "f_b", at + ".", &s->f_b, err) &&
+         getVector3(j, "w_b", at + ".", &s->w_b, err);
+}
+
+bool parseGnss(const json& j, const std::string& at, GnssFix* f, ServiceError* err) {
+  if (!j.is_object()) {
+    *err = bad(at, "GNSS fix must be an object");
+    return false;
+  }
+  const std::string p = at + ".";
+  if (!getTime(j, p, &f->t_ns, err) || !getNumber(j, "lat_deg", p, &f->lat_deg, err) ||
+      !getNumber(j, "lon_deg", p, &f->lon_deg, err) || !getNumber(j, "h_m", p, &f->h_m, err)) {
+    return false;
+  }
+  if (j.contains("cov_enu_m2")) {
+    const json& c = j["cov_enu_m2"];
+    if (!c.is_array() || c.size() != 3) {
+      *err = bad(p + "cov_enu_m2", "must be 3 rows of 3 numbers");
+      return false;
+    }
+    for (std::size_t r = 0; r < 3; ++r) {
+      Eigen::Vector3d row;
+      json wrap = {{"row", c[r]}};
+      if (!getVector3(wrap, "row", p + "cov_enu_m2[" + std::to_string(r) + "]", &row, err)) return false;
+      f->cov_enu_m2.row(static_cast<Eigen::Index>(r)) = row.transpose();
+    }
+  } else {
+    Eigen::Vector3d sd;
+    if (!getVector3(j, "sd_enu_m", p, &sd, err)) return false;
+    if (sd.minCoeff() <= 0.0) {
+      *err = invalid(p + "sd_enu_m", "sigma <= 0");
+      return false;
+    }
+    f->cov_enu_m2 = sd.cwiseAbs2().asDiagonal();
+  }
+  for (const char* key : {"quality", "num_sats"}) {
+    if (const auto it = j.find(key); it != j.end()) {
+      if (!it->is_number_integer() || std::llabs(it->get<std::int64_t>()) > 1000) {
+        *err = bad(p + key, "must be a small integer");
+        return false;
+      }
+      (std::string(key) == "quality" ? f->quality : f->num_sats) = static_cast<int>(it->get<std::int64_t>());
+    }
+  }
+  if (j.contains("v_enu_mps")) {
+    Eigen::Vector3d sd_v;
+    if (!getVector3(j, "v_enu_mps", p, &f->v_enu_mps, err) || !getVector3(j, "sd_v_enu_mps", p, &sd_v, err)) {
+      return false;
+    }
+    if (sd_v.minCoeff() <= 0.0) {
+      *err = invalid(p + "sd_v_enu_mps", "sigma <= 0");
+      return false;
+    }
+    f->has_velocity = true;
+    f->cov_v_enu_m2ps2 = sd_v.cwiseAbs2().asDiagonal();
+  }
+  return true;
+}
+
+template <class T, class F>
+bool parseArray(const json& obj, const char* key, const char* field, bool required, std::vector<T>* out,
+                ServiceError* err, F parseOne) {
+  const auto it = obj.find(key);
+  if (it == obj.end()) {
+    if (required) *err = bad(key, "missing field");
+    return !required;
+  }
+  if (!it->is_array()) {
+    *err = bad(key, "must be an array");
+    return false;
+  }
+  out->resize(it->size());
+  for (std::size_t i = 0; i < it->size(); ++i) {
+    if (!parseOne((*it)[i], std::string(field) + "[" + std::to_string(i) + "]", &(*out)[i], err)) return false;
+  }
+  return true;
+}
+
+Outcome<json> parseObject(const std::string& body) {
+  json j = json::parse(body, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return bad("", "body is not valid JSON");
+  if (!j.is_object()) return bad("", "body must be a JSON object");
+  return j;
+}
+
+}  // namespace
+
+Outcome<IngestBatch> parseBatch(const std::string& body, BatchShape shape) {
+  try {
+    Outcome<json> parsed = parseObject(body);
+    if (!parsed.ok()) return parsed.error();
+    const json& j = parsed.value();
+    IngestBatch b;
+    ServiceError err;
+    const auto seq = j.find("seq");
+    if (seq == j.end()) return bad("seq", "missing field");
+    if (!seq->is_number_integer() || (seq->is_number_integer() && !seq->is_number_unsigned() &&
+                                      seq->get<std::int64_t>() < 0)) {
+      return bad("seq", "must be a non-negative integer");
+    }
+    b.seq = seq->get<std::uint64_t>();
+    if (const auto eos = j.find("end_of_stream"); eos != j.end()) {
+      if (!eos->is_boolean()) return bad("end_of_stream", "must be true or false");
+      b.end_of_stream = eos->get<bool>();
+    }
+    const bool imu_ok = shape == BatchShape::kGnss ||
+                        parseArray(j, shape == BatchShape::kImu ? "samples" : "imu", "imu", shape == BatchShape::kImu,
+                                   &b.imu, &err, parseImu);
+    if (!imu_ok) return err;
+    const bool gnss_ok = shape == BatchShape::kImu ||
+                         parseArray(j, shape == BatchShape::kGnss ? "fixes" : "gnss", "gnss",
+                                    shape == BatchShape::kGnss, &b.gnss, &err, parseGnss);
+    if (!gnss_ok) return err;
+    for (const auto& kv : j.items()) {
+      static const char* kKnown[] = {"seq", "end_of_stream", "samples", "fixes", "imu", "gnss"};
+      bool known = false;
+      for (const char* k : kKnown) known = known || kv.key() == k;
+      if (!known && (kv.key().empty() || kv.key()[0] != '_')) return bad(kv.key(), "unknown field");
+    }
+    return b;
+  } catch (const std::exception& e) {  // defensive: nlohmann type errors must not escape
+    return bad("", std::string("malformed request: ") + e.what());
+  }
+}
+
+Outcome<SessionSpec> parseSessionSpec(const std::string& body) {
+  try {
+    Outcome<json> parsed = parseObject(body);
+    if (!parsed.ok()) return parsed.error();
+    const json& j = parsed.value();
+    SessionSpec s;
+    const auto id = j.find("vehicle_id");
+    if (id == j.end()) return bad("vehicle_id", "missing field");
+    if (!id->is_string()) return bad("vehicle_id", "must be a string");
+    s.vehicle_id = id->get<std::string>();
+    for (const auto& kv : j.items()) {
+      const std::string& k = kv.key();
+      if (k == "vehicle_id" || (!k.empty() && k[0] == '_')) continue;
+      if (k == "options") {
+        if (!kv.value().is_object()) return bad("options", "must be an object");
+        s.options_json = kv.value().dump();
+      } else if (k == "late_tolerance_s" || k == "idle_timeout_s") {
+        double v = 0.0;
+        ServiceError err;
+        if (!getNumber(j, k.c_str(), "", &v, &err)) return err;
+        (k == "late_tolerance_s" ? s.late_tolerance_s : s.idle_timeout_s) = v;
+      } else {
+        return bad(k, "unknown field");
+      }
+    }
+    return s;
+  } catch (const std::exception& e) {
+    return bad("", std::string("malformed request: ") + e.what());
+  }
+}
+
+}  // namespace rtfgo::server::json_codec

@@ -1,0 +1,180 @@
+// Service (service.h), ingest path: a batch is validated (shape and values),
+// digested for retry detection, counted against the session's queue and run
+// on the session's worker (or inline when cheap); session lifecycle and the
+// queries are service.cc.
+#include "server/service.h"
+
+#include <cmath>
+#include <future>
+
+#include "server/clock.h"
+
+namespace rtfgo::server {
+
+namespace {
+
+// FNV-1a over the batch content (retry detection; collisions only matter for a
+// client that reuses a seq with other data, which we then fail to flag as 409).
+struct Fnv {
+  std::uint64_t h = 1469598103934665603ULL;
+  void add(const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ULL;
+  }
+  void add(double v) { add(&v, sizeof v); }
+  void add(std::int64_t v) { add(&v, sizeof v); }
+  void add(const Eigen::Vector3d& v) { add(v.data(), 3 * sizeof(double)); }
+  void add(const Eigen::Matrix3d& m) { add(m.data(), 9 * sizeof(double)); }
+};
+
+std::uint64_t digestOf(const IngestBatch& b) {
+  Fnv f;
+  for (const ImuSample& s : b.imu) {
+    f.add(s.t_ns);
+    f.add(s.f_b);
+    f.add(s.w_b);
+  }
+  f.add(static_cast<std::int64_t>(-1));
+  for (const GnssFix& g : b.gnss) {
+    f.add(g.t_ns);
+    f.add(g.lat_deg);
+    f.add(g.lon_deg);
+    f.add(g.h_m);
+    f.add(g.cov_enu_m2);
+    f.add(static_cast<std::int64_t>(g.quality * 1000 + g.num_sats));
+    if (g.has_velocity) {
+      f.add(g.v_enu_mps);
+      f.add(g.cov_v_enu_m2ps2);
+    }
+  }
+  f.add(static_cast<std::int64_t>(b.end_of_stream));
+  return f.h;
+}
+
+bool spd(const Eigen::Matrix3d& c) {
+  if (!c.allFinite() || c.diagonal().minCoeff() <= 0.0) return false;
+  if ((c - c.transpose()).norm() > 1e-9 * std::max(1.0, c.norm())) return false;
+  return Eigen::LLT<Eigen::Matrix3d>(c).info() == Eigen::Success;
+}
+
+}  // namespace
+
+std::optional<ServiceError> Service::validateBatch(const IngestBatch& b) const {
+  if (b.seq == 0) return makeError(ErrorKind::kInvalidValue, "seq must be >= 1", "seq");
+  if (b.imu.size() + b.gnss.size() > config_.max_batch_samples) {
+    return makeError(ErrorKind::kPayloadTooLarge,
+                     "batch has more than max_batch_samples (" + std::to_string(config_.max_batch_samples) + ")");
+  }
+  for (std::size_t i = 0; i < b.imu.size(); ++i) {
+    const std::string at = "imu[" + std::to_string(i) + "]";
+    if (!b.imu[i].f_b.allFinite()) return makeError(ErrorKind::kInvalidValue, "non-finite value", at + ".f_b");
+    if (!b.imu[i].w_b.allFinite()) return makeError(ErrorKind::kInvalidValue, "non-finite value", at + ".w_b");
+    if (i > 0 && b.imu[i].t_ns <= b.imu[i - 1].t_ns) {
+      return makeError(ErrorKind::kInvalidValue, "time going backwards (or repeated) inside the batch", at + ".t_ns");
+    }
+  }
+  for (std::size_t i = 0; i < b.gnss.size(); ++i) {
+    const GnssFix& g = b.gnss[i];
+    const std::string at = "gnss[" + std::to_string(i) + "]";
+    if (!std::isfinite(g.lat_deg) || std::abs(g.lat_deg) > 90.0) {
+      return makeError(ErrorKind::kInvalidValue, "latitude not in [-90, 90] deg", at + ".lat_deg");
+    }
+    if (!std::isfinite(g.lon_deg) || std::abs(g.lon_deg) > 360.0) {
+      return makeError(ErrorKind::kInvalidValue, "longitude not in [-360, 360] deg", at + ".lon_deg");
+    }
+    if (!std::isfinite(g.h_m) || std::abs(g.h_m) > 1e5) {
+      return makeError(ErrorKind::kInvalidValue, "height not finite or beyond 1e5 m", at + ".h_m");
+    }
+    if (!spd(g.cov_enu_m2)) {
+      return makeError(ErrorKind::kInvalidValue, "covariance not symmetric positive definite (sigma <= 0?)",
+                       at + ".sd_enu_m");
+    }
+    if (g.has_velocity && (!g.v_enu_mps.allFinite() || !spd(g.cov_v_enu_m2ps2))) {
+      return makeError(ErrorKind::kInvalidValue, "velocity non-finite or sigma <= 0", at + ".v_enu_mps");
+    }
+    if (i > 0 && g.t_ns <= b.gnss[i - 1].t_ns) {
+      return makeError(ErrorKind::kInvalidValue, "time going backwards (or repeated) inside the batch",
+                       at + ".t_ns");
+    }
+  }
+  return std::nullopt;
+}
+
+void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, IngestCallback done, bool allow_inline) {
+  if (batch.receive_mono_ns == 0) batch.receive_mono_ns = monoNowNs();
+  if (batch.receive_utc_ns == 0) batch.receive_utc_ns = utcNowNs();
+  auto fail = [&](ServiceError e) {
+    metrics_.countError(e.kind);
+    metrics_.batches_rejected.fetch_add(1);
+    done(Outcome<IngestAck>(std::move(e)));
+  };
+  if (!ready_) return fail(makeError(ErrorKind::kUnavailable, "server is shutting down"));
+  if (std::optional<ServiceError> e = validateBatch(batch)) return fail(*e);
+  ServiceError err;
+  std::shared_ptr<Slot> slot = lookup(vehicle_id, /*create_if_allowed=*/true, &err);
+  if (!slot) return fail(err);
+  const std::size_t n = batch.imu.size() + batch.gnss.size();
+  if (slot->queued_samples.fetch_add(n) + n > config_.max_queued_samples) {
+    slot->queued_samples.fetch_sub(n);
+    return fail(makeError(ErrorKind::kTooManyRequests, "session queue full (max_queued_samples " +
+                                                           std::to_string(config_.max_queued_samples) + ")"));
+  }
+  slot->last_activity_mono_ns = monoNowNs();
+  batch.digest = digestOf(batch);
+  auto shared_batch = std::make_shared<IngestBatch>(std::move(batch));
+  auto task = [this, slot, shared_batch, done, n] {
+    const std::int64_t start = monoNowNs();
+    slot->queued_samples.fetch_sub(n);
+    if (slot->closed && slot->session->finished()) {  // queued behind a delete / idle close
+      metrics_.countError(ErrorKind::kNotFound);
+      done(Outcome<IngestAck>(makeError(ErrorKind::kNotFound, "session was closed", "vehicle_id")));
+      return;
+    }
+    std::vector<std::pair<double, double>> updates;
+    Outcome<IngestAck> ack = slot->session->ingest(*shared_batch, start, &updates);
+    slot->held_fixes.store(slot->session->heldFixes());
+    for (const auto& [solve_s, total_s] : updates) {
+      metrics_.solve_time.observe(solve_s);
+      metrics_.update_time.observe(total_s);
+    }
+    metrics_.queue_time.observe(nsToS(start - shared_batch->receive_mono_ns));
+    metrics_.ingest_latency.observe(nsToS(monoNowNs() - shared_batch->receive_mono_ns));
+    if (!ack.ok()) {
+      metrics_.countError(ack.error().kind);
+      metrics_.batches_rejected.fetch_add(1);
+    } else if (ack->duplicate) {
+      metrics_.batches_duplicate.fetch_add(1);
+    } else {
+      metrics_.batches_applied.fetch_add(1);
+      metrics_.imu_in.fetch_add(ack->imu_accepted);
+      metrics_.gnss_in.fetch_add(ack->gnss_accepted);
+      for (const Rejection& r : ack->rejected) {
+        (r.stream == "imu" ? metrics_.imu_rejected : metrics_.gnss_rejected).fetch_add(1);
+      }
+      if (!ack->rejected.empty()) {
+        log(LogLevel::kDebug, "samples_rejected", ack->vehicle_id,
+            {{"seq", ack->seq}, {"count", ack->rejected.size()}, {"first_reason", ack->rejected.front().reason}});
+      }
+    }
+    done(ack);
+  };
+  // A batch that will run the smoother (it carries a fix, ends the stream, or
+  // the session holds fixes its IMU may release) is expensive; the rest is
+  // answered with the propagated estimate and goes first (worker_pool.h).
+  const bool solves = !shared_batch->gnss.empty() || shared_batch->end_of_stream || slot->held_fixes.load() > 0;
+  if (allow_inline && !solves && pool_.runInline(slot->shard, slot.get(), task)) return;
+  if (!pool_.submit(slot->shard, slot.get(), std::move(task), solves ? TaskCost::kExpensive : TaskCost::kCheap)) {
+    slot->queued_samples.fetch_sub(n);
+    fail(makeError(ErrorKind::kUnavailable, "worker queue full or server stopping"));
+  }
+}
+
+Outcome<IngestAck> Service::ingest(const std::string& vehicle_id, IngestBatch batch) {
+  auto promise = std::make_shared<std::promise<Outcome<IngestAck>>>();
+  std::future<Outcome<IngestAck>> fut = promise->get_future();
+  ingestImpl(vehicle_id, std::move(batch), [promise](const Outcome<IngestAck>& a) { promise->set_value(a); },
+             /*allow_inline=*/true);
+  return fut.get();
+}
+
+}  // namespace rtfgo::server
