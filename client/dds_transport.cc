@@ -147,33 +147,39 @@ void DdsTransport::merge(const Ack& a, IngestReply* r) {
   r->attempts = std::max(r->attempts, a.attempts);
 }
 
-Result<DdsTransport::Ack> DdsTransport::publishImu(const std::string& vid, std::uint64_t seq,
-                                                   const std::vector<ImuSample>& imu, bool eos) {
-  rtfgo_dds_ImuBatch m;
+namespace {
+
+// A batch message (rtfgo_dds_ImuBatch / rtfgo_dds_GnssBatch) around the wire form of
+// `items`, which `wire` holds: the message borrows its buffer (_release = false).
+template <typename Msg, typename Seq, typename Item, typename Wire>
+Msg batchMessage(const std::string& vid, std::uint64_t seq, bool eos, const std::vector<Item>& items,
+                 std::vector<Wire>* wire, Seq Msg::*field) {
+  Msg m;
   std::memset(&m, 0, sizeof m);
   dds_wire::copyString(m.vehicle_id, vid);
   m.seq = seq;
   m.end_of_stream = eos;
-  std::vector<rtfgo_dds_ImuSample> s(imu.size());
-  for (std::size_t i = 0; i < imu.size(); ++i) s[i] = dds_wire::toDds(imu[i]);
-  m.samples._length = m.samples._maximum = static_cast<std::uint32_t>(s.size());
-  m.samples._buffer = s.data();
-  m.samples._release = false;
+  wire->resize(items.size());
+  for (std::size_t i = 0; i < items.size(); ++i) (*wire)[i] = dds_wire::toDds(items[i]);
+  (m.*field)._length = (m.*field)._maximum = static_cast<std::uint32_t>(wire->size());
+  (m.*field)._buffer = wire->data();
+  (m.*field)._release = false;
+  return m;
+}
+
+}  // namespace
+
+Result<DdsTransport::Ack> DdsTransport::publishImu(const std::string& vid, std::uint64_t seq,
+                                                   const std::vector<ImuSample>& imu, bool eos) {
+  std::vector<rtfgo_dds_ImuSample> wire;
+  const rtfgo_dds_ImuBatch m = batchMessage(vid, seq, eos, imu, &wire, &rtfgo_dds_ImuBatch::samples);
   return publish(imu_w_, &m, vid, seq);
 }
 
 Result<DdsTransport::Ack> DdsTransport::publishGnss(const std::string& vid, std::uint64_t seq,
                                                     const std::vector<GnssFix>& gnss, bool eos) {
-  rtfgo_dds_GnssBatch m;
-  std::memset(&m, 0, sizeof m);
-  dds_wire::copyString(m.vehicle_id, vid);
-  m.seq = seq;
-  m.end_of_stream = eos;
-  std::vector<rtfgo_dds_GnssFix> f(gnss.size());
-  for (std::size_t i = 0; i < gnss.size(); ++i) f[i] = dds_wire::toDds(gnss[i]);
-  m.fixes._length = m.fixes._maximum = static_cast<std::uint32_t>(f.size());
-  m.fixes._buffer = f.data();
-  m.fixes._release = false;
+  std::vector<rtfgo_dds_GnssFix> wire;
+  const rtfgo_dds_GnssBatch m = batchMessage(vid, seq, eos, gnss, &wire, &rtfgo_dds_GnssBatch::fixes);
   return publish(gnss_w_, &m, vid, seq);
 }
 
