@@ -26,6 +26,13 @@ void FixedLagSmoother::reintegrateIfNeeded() {
   }
 }
 
+// The wall-time cap keeps a real-time update bounded; a batch (lag inf) has no deadline,
+// and a cap there would make its result depend on the machine's load (a whole-trajectory
+// solve at the end of UrbanNav takes ~10 ms per iteration), so it gets kRefineSolveTime_s.
+double FixedLagSmoother::solveTimeCap() const {
+  return std::isinf(options_.lag_s) ? std::max(options_.max_solve_time_s, kRefineSolveTime_s) : options_.max_solve_time_s;
+}
+
 bool FixedLagSmoother::solve(UpdateSummary* summary) {
   if (options_.chain_solver) {
     // The window is a chain (chain_solver.h), bordered by the graph-wide lever-arm
@@ -60,7 +67,7 @@ bool FixedLagSmoother::solve(UpdateSummary* summary) {
     ChainSolverOptions co;
     co.max_iterations = options_.max_iterations;
     co.function_tolerance = options_.solver_function_tolerance;
-    co.max_time_s = options_.max_solve_time_s;
+    co.max_time_s = solveTimeCap();
     const ChainSolverSummary cs = chain_solver_->solve(chain_poses_, chain_sbs_, chain_factors_, co, chain_globals_);
     if (cs.usable) {
       summary->iterations = cs.iterations;
@@ -87,7 +94,7 @@ bool FixedLagSmoother::solve(UpdateSummary* summary) {
   o.trust_region_strategy_type = ceres::DOGLEG;
   o.max_num_iterations = options_.max_iterations;
   o.function_tolerance = options_.solver_function_tolerance;
-  o.max_solver_time_in_seconds = options_.max_solve_time_s;
+  o.max_solver_time_in_seconds = solveTimeCap();
   o.num_threads = 1;
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
