@@ -39,7 +39,7 @@ class Session {
   static Outcome<std::unique_ptr<Session>> create(const std::string& vehicle_id, const EstimatorOptions& options,
                                                   const SessionSettings& settings, std::int64_t now_utc_ns);
 
-  // Applies a validated batch (service.cc validates shape and values). Retries
+  // Applies a validated batch (service_ingest.cc validates shape and values). Retries
   // (same seq, same digest) return the stored ack marked duplicate; a reused seq
   // with other content, or one idempotency_window or more behind the highest
   // seq seen, is a 409. Gaps and lower unseen seqs (late batches) are applied.
