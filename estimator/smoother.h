@@ -133,7 +133,7 @@ class FixedLagSmoother {
   void kalmanUpdate(Node* node, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R);
   void reintegrateIfNeeded();
   bool solve(UpdateSummary* summary);
-  double solveTimeCap() const;  // per solve, s: options.max_solve_time_s, in batch kRefineSolveTime_s
+  double solveTimeCap() const;  // per solve, s: options.max_solve_time_s; in batch at least kRefineSolveTime_s
   ceres::LossFunction* makeGnssLoss() const;  // the configured GNSS loss (nullptr: none)
   RefineResult refineRobust();
   static constexpr int kRefineIterations = 30;        // per refinement stage
