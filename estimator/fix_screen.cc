@@ -54,8 +54,9 @@ FixDecision FixScreen::decide(std::optional<double> abs_nis, std::optional<doubl
     if (!consistent) {
       offset_run_ = 0;
       d.action = FixAction::kReject;
-      d.reason = "chi2 gate: NIS " + std::to_string(*abs_nis) + " (fix drifting: step NIS " +
-                 (step_nis ? std::to_string(*step_nis) : std::string("-")) + ")";
+      d.reason = "chi2 gate: NIS " + std::to_string(*abs_nis) +
+                 (step_nis ? " (fix drifting: step NIS " + std::to_string(*step_nis) + ")"
+                           : std::string(" (no recent fix: step unknown)"));
       return d;
     }
     if (offset_run_ >= options_.gnss_gate_max_consecutive) {
