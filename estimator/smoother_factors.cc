@@ -62,7 +62,7 @@ void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurem
     kalmanUpdate(n, H, gnss->cov_w_m2);
     if (options_.gnss_velocity && gnss->has_velocity) {
       addFactor(new GnssVelocityFactor(gnss->z_v_w, gnss->cov_v_w, l_b_ant, gnss->w_b_radps),
-                new ceres::LossFunctionWrapper(makeGnssLoss(), ceres::TAKE_OWNERSHIP),
+                makeGnssLoss(),
                 {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}});
       Eigen::MatrixXd Hv = Eigen::MatrixXd::Zero(3, 15);
       Hv.block<3, 3>(0, kIdxV) = Eigen::Matrix3d::Identity();

@@ -148,7 +148,6 @@ FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust() {
   }
   const EstimatorOptions saved_options = options_;
   options_.max_iterations = kRefineIterations;
-  options_.max_solve_time_s = kRefineSolveTime_s;
   bool ok = !losses.empty();
   for (double c = 4.0 * c_final; ok && c >= c_final * 0.99; c *= 0.5) {
     for (auto& [loss, sigma_m] : losses) {

@@ -262,32 +262,35 @@ void DdsAdapter::submit(const std::string& vehicle_id, IngestBatch batch) {
   });
 }
 
-void DdsAdapter::takeImu(dds_entity_t reader, std::vector<Received>* out) {
+namespace {
+
+// Takes every batch message (rtfgo_dds_ImuBatch / rtfgo_dds_GnssBatch) waiting on `reader`
+// into an IngestBatch, stamped with one receive time; `wire` is the message's sample
+// sequence, `items` the batch's vector it converts into.
+template <typename Msg, typename Seq, typename Item, typename Out>
+void takeBatches(dds_entity_t reader, Seq Msg::*wire, std::vector<Item> IngestBatch::*items, Out* out) {
   const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
-  dds_wire::takeAll<rtfgo_dds_ImuBatch>(reader, [&](const rtfgo_dds_ImuBatch& m, const dds_sample_info_t& info) {
+  dds_wire::takeAll<Msg>(reader, [&](const Msg& m, const dds_sample_info_t& info) {
     IngestBatch b;
     b.seq = m.seq;
     b.end_of_stream = m.end_of_stream;
     b.receive_mono_ns = rx_mono;
     b.receive_utc_ns = rx_utc;
-    b.imu.resize(m.samples._length);
-    for (std::uint32_t k = 0; k < m.samples._length; ++k) b.imu[k] = dds_wire::fromDds(m.samples._buffer[k]);
+    const Seq& seq = m.*wire;
+    (b.*items).resize(seq._length);
+    for (std::uint32_t k = 0; k < seq._length; ++k) (b.*items)[k] = dds_wire::fromDds(seq._buffer[k]);
     out->push_back({info.source_timestamp, m.vehicle_id, std::move(b)});
   });
 }
 
+}  // namespace
+
+void DdsAdapter::takeImu(dds_entity_t reader, std::vector<Received>* out) {
+  takeBatches(reader, &rtfgo_dds_ImuBatch::samples, &IngestBatch::imu, out);
+}
+
 void DdsAdapter::takeGnss(dds_entity_t reader, std::vector<Received>* out) {
-  const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
-  dds_wire::takeAll<rtfgo_dds_GnssBatch>(reader, [&](const rtfgo_dds_GnssBatch& m, const dds_sample_info_t& info) {
-    IngestBatch b;
-    b.seq = m.seq;
-    b.end_of_stream = m.end_of_stream;
-    b.receive_mono_ns = rx_mono;
-    b.receive_utc_ns = rx_utc;
-    b.gnss.resize(m.fixes._length);
-    for (std::uint32_t k = 0; k < m.fixes._length; ++k) b.gnss[k] = dds_wire::fromDds(m.fixes._buffer[k]);
-    out->push_back({info.source_timestamp, m.vehicle_id, std::move(b)});
-  });
+  takeBatches(reader, &rtfgo_dds_GnssBatch::fixes, &IngestBatch::gnss, out);
 }
 
 }  // namespace rtfgo::server
