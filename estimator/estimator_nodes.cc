@@ -25,6 +25,7 @@ void Estimator::Impl::addNode(TimeNs t_ns, const std::optional<GnssMeasurement>&
   in.zupt = options.zupt && stationaryAt(*smoother, imu, options, g_w, t_ns, in.pre);
   smoother->addNode(in, summary);
   ++counters.nodes;
+  if (summary->robust_window) ++counters.robust_window_updates;
   newest_node_fused = gnss.has_value();
   summary->t_ns = t_ns;
   summary->from_gnss = is_gnss_epoch;

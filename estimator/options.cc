@@ -70,6 +70,10 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.real("gnss_loss_scale", o.gnss_loss_scale, "sigma", Rule::kPositive);
   v.real("batch_refine_cauchy_scale", o.batch_refine_cauchy_scale, "sigma (<= 0: off)", Rule::kFinite);
   v.real("batch_refine_min_scale_m", o.batch_refine_min_scale_m, "m", Rule::kNonNegative);
+  v.real("robust_window_s", o.robust_window_s, "s (0: off)", Rule::kNonNegative);
+  v.real("robust_window_trigger", o.robust_window_trigger, "1", Rule::kPositive);
+  v.real("robust_window_hold_s", o.robust_window_hold_s, "s", Rule::kNonNegative);
+  v.real("robust_window_min_scale_m", o.robust_window_min_scale_m, "m", Rule::kNonNegative);
   v.real("gnss_chi2_gate", o.gnss_chi2_gate, "1 (<= 0: off)", Rule::kFinite);
   v.integer("gnss_gate_max_consecutive", o.gnss_gate_max_consecutive, "fixes", 0);
   v.real("gnss_step_gate", o.gnss_step_gate, "1 (<= 0: off)", Rule::kFinite);

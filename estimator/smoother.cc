@@ -92,6 +92,7 @@ void FixedLagSmoother::clear() {
   lever_.reset();
   time_offset_.reset();
   gnss_epochs_ = 0;
+  robust_until_ns_ = 0;
 }
 
 void FixedLagSmoother::addFactor(ceres::CostFunction* cost, ceres::LossFunction* loss,
@@ -206,10 +207,20 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
 
   const auto t_solve = Clock::now();
   solve(summary);
+  // Robust window: while fixes are disputed the window is held long and re-solved
+  // with the Cauchy loss, its solution kept as the warm start and as the
+  // linearization point of the marginalization (smoother_solve.cc).
+  const bool robust = robustWindowActive(input.t_ns);
+  if (robust) {
+    const RefineResult r = refineRobust(1, options_.robust_window_min_scale_m);
+    summary->robust_window = true;
+    summary->refine_iterations = r.iterations;
+    summary->refine_applied = r.applied;
+  }
   summary->solve_time_s = secondsSince(t_solve);
 
   const auto t_marg = Clock::now();
-  const double lag_s = options_.lag_s;
+  const double lag_s = robust ? std::max(options_.lag_s, options_.robust_window_s) : options_.lag_s;
   while (nodes_.size() > 2 && std::isfinite(lag_s) &&
          nsToSeconds(nodes_.back()->t_ns - nodes_[1]->t_ns) >= lag_s) {
     marginalizeOldest(summary);
@@ -239,21 +250,24 @@ double FixedLagSmoother::stateCost(const Node& node) const {
   // on it), at the current solution — the "cost of the state" of RTFGO's per-state
   // analysis. Evaluated only when the node is released.
   double cost = 0.0;
-  std::vector<const double*> params;
-  std::vector<double> r;
   for (const auto& rec : factors_) {
-    if (!rec->touches(&node)) continue;
-    params.clear();
-    for (const auto& b : rec->blocks) params.push_back(b.first->data(b.second));
-    r.resize(static_cast<std::size_t>(rec->cost->num_residuals()));
-    if (!rec->cost->Evaluate(params.data(), r.data(), nullptr)) continue;
     double s = 0.0;
-    for (double v : r) s += v * v;
+    if (!rec->touches(&node) || !evaluateSquared(*rec, &s)) continue;
     double rho[3] = {s, 1.0, 0.0};
     if (rec->loss != nullptr) rec->loss->Evaluate(s, rho);
     cost += 0.5 * rho[0];
   }
   return cost;
+}
+
+bool FixedLagSmoother::evaluateSquared(const FactorRecord& rec, double* s) const {
+  std::vector<const double*> params;
+  for (const auto& b : rec.blocks) params.push_back(b.first->data(b.second));
+  std::vector<double> r(static_cast<std::size_t>(rec.cost->num_residuals()));
+  if (!rec.cost->Evaluate(params.data(), r.data(), nullptr)) return false;
+  *s = 0.0;
+  for (double v : r) *s += v * v;
+  return true;
 }
 
 void FixedLagSmoother::releaseSmoothed() {
@@ -280,7 +294,7 @@ std::vector<NodeOutput> FixedLagSmoother::takeFinal() {
 }
 
 void FixedLagSmoother::finish() {
-  last_refine_ = refineRobust();
+  last_refine_ = std::isinf(options_.lag_s) ? refineRobust(kBatchRefineStages, options_.batch_refine_min_scale_m) : RefineResult{};
   for (auto& n : nodes_) {
     n->sync();
     if (!n->smoothed_released) {

@@ -39,6 +39,7 @@ using Matrix15d = Eigen::Matrix<double, 15, 15>;
 struct GnssMeasurement {
   Eigen::Vector3d z_w = Eigen::Vector3d::Zero();           // antenna position, m
   Eigen::Matrix3d cov_w_m2 = Eigen::Matrix3d::Identity();  // scaled covariance, m^2
+  double noise_scale = 1.0;                                 // the online noise scale in cov_w_m2, 1
   bool has_velocity = false;
   Eigen::Vector3d z_v_w = Eigen::Vector3d::Zero();          // antenna velocity, m/s
   Eigen::Matrix3d cov_v_w = Eigen::Matrix3d::Identity();    // (m/s)^2
@@ -97,6 +98,8 @@ class FixedLagSmoother {
   std::vector<NodeOutput> takeFinal();
   // Releases the whole window; with lag inf first re-solves it with the batch
   // refinement's Cauchy loss (options.batch_refine_cauchy_scale, refineRobust()).
+  // With a fixed lag the same loss re-solves every update while the robust window is
+  // active (options.robust_window_s; UpdateSummary::robust_window).
   void finish();
   // What the batch refinement of the last finish() did.
   struct RefineResult {
@@ -135,10 +138,19 @@ class FixedLagSmoother {
   bool solve(UpdateSummary* summary);
   double solveTimeCap() const;  // per solve, s: options.max_solve_time_s; in batch at least kRefineSolveTime_s
   ceres::LossFunction* makeGnssLoss() const;  // the configured GNSS loss (nullptr: none)
-  RefineResult refineRobust();
+  // Re-solve with the Cauchy loss by continuation over `stages` scales, ending at
+  // options.batch_refine_cauchy_scale, per fix at least min_scale_m / sigma_fix;
+  // restores the solution if a stage fails.
+  RefineResult refineRobust(int stages, double min_scale_m);
+  // Robust window (options.robust_window_s): true while the window holds a disputed
+  // fix or held one within robust_window_hold_s; updates the hold.
+  bool robustWindowActive(TimeNs t_ns);
+  bool evaluateSquared(const FactorRecord& rec, double* s) const;  // |r|² at the current solution
+  static constexpr int kBatchRefineStages = 3;        // c = 4c_f, 2c_f, c_f
   static constexpr int kRefineIterations = 30;        // per refinement stage
   static constexpr double kRefineSolveTime_s = 10.0;  // per refinement stage, s
   RefineResult last_refine_;
+  TimeNs robust_until_ns_ = 0;  // robust window held until this time (0: not held)
   void marginalizeOldest(UpdateSummary* summary);
   void releaseSmoothed();
   NodeOutput output(const Node& node) const;

@@ -44,6 +44,7 @@ void FixedLagSmoother::addGnssPositionFactor(Node* n, const GnssMeasurement& g) 
   }
   factors_.back()->gnss_loss = loss;  // the batch refinement swaps position losses only
   factors_.back()->gnss_sigma_m = std::sqrt(g.cov_w_m2.trace() / 3.0);
+  factors_.back()->gnss_noise_scale = g.noise_scale;
 }
 
 void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurement>& gnss, bool zupt,

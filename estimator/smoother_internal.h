@@ -45,6 +45,7 @@ struct FixedLagSmoother::FactorRecord {
   const ceres::LossFunction* loss = nullptr;
   ceres::LossFunctionWrapper* gnss_loss = nullptr;  // GNSS position factors: the loss the batch refinement swaps
   double gnss_sigma_m = 0.0;                         // ... and the fix's rms per-axis sigma, m
+  double gnss_noise_scale = 1.0;                     // ... and the online noise scale in its covariance, 1
   std::vector<std::pair<Node*, BlockKind>> blocks;
   std::shared_ptr<Preintegration> pre;  // IMU factors only (for re-integration)
   bool touches(const Node* n) const {

@@ -123,11 +123,10 @@ bool FixedLagSmoother::solve(UpdateSummary* summary) {
 // graduated non-convexity, Black & Rangarajan 1996, without its convex first stage).
 // Per fix the scale is at least batch_refine_min_scale_m / σ_fix: a residual of a few
 // centimetres is no outlier, however small the receiver's (floored) σ.
-FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust() {
+FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust(int stages, double min_scale_m) {
   RefineResult result;
   const double c_final = options_.batch_refine_cauchy_scale;
-  if (!(c_final > 0.0) || !std::isinf(options_.lag_s) || options_.gnss_loss == RobustLoss::kNone ||
-      nodes_.size() < 2) {
+  if (!(c_final > 0.0) || options_.gnss_loss == RobustLoss::kNone || nodes_.size() < 2 || stages < 1) {
     return result;
   }
   // A failed stage leaves the window's solution, untouched.
@@ -149,9 +148,9 @@ FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust() {
   const EstimatorOptions saved_options = options_;
   options_.max_iterations = kRefineIterations;
   bool ok = !losses.empty();
-  for (double c = 4.0 * c_final; ok && c >= c_final * 0.99; c *= 0.5) {
+  for (double c = std::ldexp(c_final, stages - 1); ok && c >= c_final * 0.99; c *= 0.5) {
     for (auto& [loss, sigma_m] : losses) {
-      const double c_fix = sigma_m > 0.0 ? std::max(c, options_.batch_refine_min_scale_m / sigma_m) : c;
+      const double c_fix = sigma_m > 0.0 ? std::max(c, min_scale_m / sigma_m) : c;
       loss->Reset(new ceres::CauchyLoss(c_fix), ceres::TAKE_OWNERSHIP);
     }
     reintegrateIfNeeded();  // the whole trajectory may move the biases past the threshold
@@ -173,6 +172,34 @@ FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust() {
   }
   result.applied = ok;
   return result;
+}
+
+// Robust window (fixed lag). A receiver that ramps away for a minute (the M8T's 6 m/s
+// drifts) outvotes the IMU inside a 10 s window, and the convex Huber loss lets it;
+// the batch refinement above rejects such ramps because it sees the snap-back that
+// disproves them. While the window holds a disputed fix (whitened squared residual
+// after the Huber solve above options.robust_window_trigger) and for
+// robust_window_hold_s after the last one, the smoother keeps up to robust_window_s
+// of states and re-solves every update with one Cauchy stage at the batch scale, so
+// the fixes of the last minutes vote against the ramp. Clean receivers (their σ
+// honest or conservative, as F9P, RTK and the walk's) never trigger it, and their
+// results are those of the plain lag.
+bool FixedLagSmoother::robustWindowActive(TimeNs t_ns) {
+  if (!(options_.robust_window_s > options_.lag_s) || std::isinf(options_.lag_s) ||
+      !(options_.batch_refine_cauchy_scale > 0.0) || options_.gnss_loss == RobustLoss::kNone) {
+    return false;
+  }
+  for (const auto& f : factors_) {
+    double s = 0.0;
+    // s is whitened by the covariance the factor uses (receiver × gnss_cov_scale ×
+    // the online noise scale λ); the test is against the receiver's own claim,
+    // s·λ, as the noise scale widens exactly when a receiver drifts.
+    if (f->gnss_loss != nullptr && evaluateSquared(*f, &s) && s * f->gnss_noise_scale > options_.robust_window_trigger) {
+      robust_until_ns_ = t_ns + secondsToNs(options_.robust_window_hold_s);
+      break;
+    }
+  }
+  return robust_until_ns_ != 0 && t_ns <= robust_until_ns_;
 }
 
 }  // namespace rtfgo

@@ -50,6 +50,10 @@ EstimatorOptions allChanged() {
   o.gnss_loss_scale = 2.0;
   o.batch_refine_cauchy_scale = 0.8;
   o.batch_refine_min_scale_m = 0.5;
+  o.robust_window_s = 90.0;
+  o.robust_window_trigger = 6.0;
+  o.robust_window_hold_s = 30.0;
+  o.robust_window_min_scale_m = 2.0;
   o.gnss_chi2_gate = -1.0;
   o.gnss_gate_max_consecutive = 7;
   o.gnss_step_gate = 9.0;

@@ -475,5 +475,63 @@ TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
   EXPECT_EQ(runSim(d, o).counters.refinements, 0);
 }
 
+// Real time: a receiver that ramps away at 1.5 m/s for a minute and snaps back (the
+// M8T's habit on UrbanNav; slow enough to pass the chi^2 gate fix by fix) outvotes the
+// IMU inside a 10 s Huber window. The robust window keeps the minutes before the ramp
+// and re-solves with the Cauchy loss, so the IMU trajectory wins; on clean fixes it
+// costs nothing (its per-fix floor of 5 m leaves honest metre-level residuals alone).
+TEST(EstimatorSim, RobustWindowResistsAReceiverRampInRealTime) {
+  sim::SimOptions so = urbanDrive(37, 240.0);
+  sim::SimData d = sim::simulate(so);
+  const sim::SimData clean = d;
+  const TimeNs t0 = d.imu.front().t_ns;
+  const TimeNs t_a = t0 + 120 * kNsPerS, t_b = t0 + 180 * kNsPerS;
+  for (GnssFix& f : d.gnss) {
+    if (f.t_ns < t_a || f.t_ns >= t_b) continue;
+    Eigen::Vector3d p = d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
+    p += Eigen::Vector3d(1.2, 0.9, 0.0) * nsToSeconds(f.t_ns - t_a);
+    d.frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
+  }
+  auto rmse = [](const sim::SimData& data, const SimRun& r, TimeNs a, TimeNs b) {
+    double s = 0.0;
+    int n = 0;
+    for (const Estimate& e : r.fused) {
+      if (e.t_ns < a || e.t_ns >= b) continue;
+      s += (posInSim(data, e) - data.truthAt(e.t_ns).p_w_b).squaredNorm();
+      ++n;
+    }
+    return n ? std::sqrt(s / n) : std::numeric_limits<double>::infinity();
+  };
+  EstimatorOptions on = matchedOptions(d);
+  on.nhc = true;  // a car, as the default config: the simulated drive does not slip sideways
+  EstimatorOptions off = on;
+  off.robust_window_s = 0.0;
+  const SimRun r_on = runSim(d, on), r_off = runSim(d, off);
+  const SimRun c_on = runSim(clean, on), c_off = runSim(clean, off);
+  const TimeNs t_end = t_b + 30 * kNsPerS;
+  const double e_on = rmse(d, r_on, t_a, t_end), e_off = rmse(d, r_off, t_a, t_end);
+  const double k_on = rmse(clean, c_on, t0, d.imu.back().t_ns), k_off = rmse(clean, c_off, t0, d.imu.back().t_ns);
+  std::printf("receiver ramp, real time: RMSE over ramp + 30 s %.2f m robust window, %.2f m plain lag; clean %.3f / %.3f m; "
+              "robust updates %lld ramp, %lld clean\n",
+              e_on, e_off, k_on, k_off, static_cast<long long>(r_on.counters.robust_window_updates),
+              static_cast<long long>(c_on.counters.robust_window_updates));
+  EXPECT_EQ(r_off.counters.robust_window_updates, 0);
+  EXPECT_GT(r_on.counters.robust_window_updates, 0);
+  EXPECT_LT(e_on, 0.5 * e_off);
+  EXPECT_LT(k_on, 1.2 * k_off);
+  // While active the window is held beyond the lag, and every such update says so.
+  int held = 0;
+  for (const UpdateSummary& u : r_on.summaries) {
+    if (!u.robust_window) continue;
+    EXPECT_TRUE(u.refine_applied);
+    held = std::max(held, u.window_size);
+  }
+  EXPECT_GT(held, static_cast<int>(2 * on.lag_s));
+  // No robust loss configured, or a batch: no robust window.
+  EstimatorOptions none = on;
+  none.gnss_loss = RobustLoss::kNone;
+  EXPECT_EQ(runSim(d, none).counters.robust_window_updates, 0);
+}
+
 }  // namespace
 }  // namespace rtfgo

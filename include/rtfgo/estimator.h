@@ -30,6 +30,9 @@ struct UpdateSummary {
   std::string termination;            // Ceres termination type
   bool solver_usable = true;
   int window_size = 0;                // nodes in the window after marginalization
+  bool robust_window = false;         // re-solved with the Cauchy loss, window held long (options.robust_window_s)
+  int refine_iterations = 0;          // ... its solver iterations
+  bool refine_applied = false;        // ... it converged (false: the Huber solution was kept)
   std::vector<std::int64_t> marginalized_ids;
   double build_time_s = 0.0;          // adding factors, s
   double solve_time_s = 0.0;          // Ceres solve, s
@@ -82,6 +85,8 @@ class Estimator {
     // Batch refinements (options.batch_refine_cauchy_scale, lag inf) that ended a window,
     // and their solver iterations; a refinement that failed keeps the Huber solution.
     std::int64_t refinements = 0, refinements_failed = 0, refine_iterations = 0;
+    // Fixed-lag updates re-solved in the robust window (options.robust_window_s).
+    std::int64_t robust_window_updates = 0;
   };
   Counters counters() const;
   // The antenna lever arm in use, body frame, m: the online estimate with

@@ -166,6 +166,7 @@ int main(int argc, char** argv) {
     j["batch_refinements"] = res.refinements;
     j["batch_refine_iterations"] = res.refine_iterations;
     j["batch_refinements_failed"] = res.refinements_failed;
+    j["robust_window_updates"] = res.robust_window_updates;
     j["update_time_sums_s"] = {{"build", res.build_time_s}, {"solve", res.solve_time_s},
                                {"marginalization", res.marginalization_time_s}};
     j["solver_iterations"] = res.solver_iterations;
@@ -187,6 +188,10 @@ int main(int argc, char** argv) {
   if (res.refinements + res.refinements_failed > 0) {
     std::printf("batch refinement (Cauchy %.2f): %zu windows, %zu iterations, %zu failed (Huber solution kept)\n",
                 res.options.batch_refine_cauchy_scale, res.refinements, res.refine_iterations, res.refinements_failed);
+  }
+  if (res.robust_window_updates > 0) {
+    std::printf("robust window (up to %.0f s, Cauchy %.2f): %zu updates\n", res.options.robust_window_s,
+                res.options.batch_refine_cauchy_scale, res.robust_window_updates);
   }
   std::printf("estimator wall time %.3f s; GNSS-epoch update mean %.3f ms, median %.3f ms, p99 %.3f ms\n",
               res.wall_time_s, mean_ms, 1e3 * percentile(res.update_times_s, 0.5),

@@ -166,6 +166,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   res.refinements = static_cast<std::size_t>(n.refinements);
   res.refine_iterations = static_cast<std::size_t>(n.refine_iterations);
   res.refinements_failed = static_cast<std::size_t>(n.refinements_failed);
+  res.robust_window_updates = static_cast<std::size_t>(n.robust_window_updates);
   res.lever_arm_m = est.antennaLeverArm();
   res.mount_correction_rad = est.mountCorrection();
   res.time_offset_s = est.timeOffset();

@@ -37,6 +37,7 @@ struct ReplayResult {
   std::size_t imu_samples = 0, gnss_fixes = 0;
   std::size_t imu_rejected = 0, gnss_rejected = 0, gnss_gated = 0, resets = 0;
   std::size_t refinements = 0, refine_iterations = 0, refinements_failed = 0;  // batch refinements that ended a window
+  std::size_t robust_window_updates = 0;  // fixed-lag updates re-solved in the robust window
   Eigen::Vector3d lever_arm_m = Eigen::Vector3d::Zero();  // antenna lever arm at the end (estimated if enabled), body, m
   double time_offset_s = 0.0;  // IMU-to-GNSS time offset at the end (estimated if enabled), s
   Eigen::Vector3d mount_correction_rad = Eigen::Vector3d::Zero();  // R_v_b correction at the end, vehicle frame, rad
