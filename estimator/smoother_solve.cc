@@ -189,12 +189,19 @@ bool FixedLagSmoother::robustWindowActive(TimeNs t_ns) {
       !(options_.batch_refine_cauchy_scale > 0.0) || options_.gnss_loss == RobustLoss::kNone) {
     return false;
   }
+  // A window younger than the lag (after a start, reset or re-anchor) has no history
+  // for the robust loss to use, and its residuals reflect the initialization, not
+  // the receiver: it is not tested.
+  const bool young = nsToSeconds(nodes_.back()->t_ns - nodes_.front()->t_ns) < options_.lag_s;
   for (const auto& f : factors_) {
+    if (young) break;
+    // s is whitened by the covariance the factor uses: the receiver's × gnss_cov_scale
+    // × the online noise scale λ. The test is against the receiver's own claim,
+    // s · gnss_cov_scale · λ ~ χ²(3) for an honest receiver (smaller after the solve),
+    // since both scales widen exactly when a receiver misbehaves.
     double s = 0.0;
-    // s is whitened by the covariance the factor uses (receiver × gnss_cov_scale ×
-    // the online noise scale λ); the test is against the receiver's own claim,
-    // s·λ, as the noise scale widens exactly when a receiver drifts.
-    if (f->gnss_loss != nullptr && evaluateSquared(*f, &s) && s * f->gnss_noise_scale > options_.robust_window_trigger) {
+    if (f->gnss_loss != nullptr && evaluateSquared(*f, &s) &&
+        s * options_.gnss_cov_scale * f->gnss_noise_scale > options_.robust_window_trigger) {
       robust_until_ns_ = t_ns + secondsToNs(options_.robust_window_hold_s);
       break;
     }

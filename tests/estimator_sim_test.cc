@@ -478,8 +478,9 @@ TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
 // Real time: a receiver that ramps away at 1.5 m/s for a minute and snaps back (the
 // M8T's habit on UrbanNav; slow enough to pass the chi^2 gate fix by fix) outvotes the
 // IMU inside a 10 s Huber window. The robust window keeps the minutes before the ramp
-// and re-solves with the Cauchy loss, so the IMU trajectory wins; on clean fixes it
-// costs nothing (its per-fix floor of 5 m leaves honest metre-level residuals alone).
+// and re-solves with the Cauchy loss, so the IMU trajectory wins. Honest fixes are
+// rarely disputed, and when they are the per-fix floor of 5 m leaves their metre-level
+// residuals alone.
 TEST(EstimatorSim, RobustWindowResistsAReceiverRampInRealTime) {
   sim::SimOptions so = urbanDrive(37, 240.0);
   sim::SimData d = sim::simulate(so);
@@ -519,6 +520,8 @@ TEST(EstimatorSim, RobustWindowResistsAReceiverRampInRealTime) {
   EXPECT_GT(r_on.counters.robust_window_updates, 0);
   EXPECT_LT(e_on, 0.5 * e_off);
   EXPECT_LT(k_on, 1.2 * k_off);
+  // Honest fixes (true sigmas) are rarely disputed at p = 0.999: the window stays short.
+  EXPECT_LT(c_on.counters.robust_window_updates, static_cast<std::int64_t>(c_on.summaries.size() / 20));
   // While active the window is held beyond the lag, and every such update says so.
   int held = 0;
   for (const UpdateSummary& u : r_on.summaries) {

@@ -45,8 +45,8 @@ struct EstimatorOptions {
   double batch_refine_cauchy_scale = 0.5; // batch (lag inf): final re-solve with a Cauchy loss of this scale, sigma; <=0 off
   double batch_refine_min_scale_m = 0.2;  // ... whose scale per fix is at least this over the fix's sigma (cm-level residuals are no outliers), m
   double robust_window_s = 200.0;         // fixed lag: while fixes are disputed, keep states this long and re-solve with that Cauchy loss, s; 0 off
-  double robust_window_trigger = 4.0;     // a fix is disputed when its whitened squared residual after the window solve exceeds this, 1
-  double robust_window_hold_s = 120.0;    // the long window stays this long after the last disputed fix, s
+  double robust_window_trigger = 16.27;   // a fix is disputed when its squared residual after the window solve, whitened by the receiver covariance, exceeds this (chi^2(3), p=0.999), 1
+  double robust_window_hold_s = 10.0;     // the long window stays this long after the last disputed fix, s
   double robust_window_min_scale_m = 5.0; // its Cauchy scale per fix is at least this over the fix's sigma, m
   double gnss_chi2_gate = 16.27;          // chi^2(3) gate of a fix vs prediction (p=0.999); <=0 off
   int gnss_gate_max_consecutive = 2;      // after this many step-consistent rejections in a row, re-anchor at the next, fixes
