@@ -85,6 +85,17 @@ sim::SimOptions urbanDrive(std::uint64_t seed, double duration_s = 90.0) {
   return so;
 }
 
+// A receiver whose fixes drift away at v_enu_mps between t_a and t_b (its own filter
+// coasting), back to the truth from t_b on.
+void addReceiverRamp(sim::SimData* d, TimeNs t_a, TimeNs t_b, const Eigen::Vector3d& v_enu_mps) {
+  for (GnssFix& f : d->gnss) {
+    if (f.t_ns < t_a || f.t_ns >= t_b) continue;
+    Eigen::Vector3d p = d->frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
+    p += v_enu_mps * nsToSeconds(f.t_ns - t_a);
+    d->frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
+  }
+}
+
 // Position NEES at the last epoch of independent runs follows chi^2(3 N) / N.
 TEST(EstimatorSim, PositionNeesInsideChi2Bounds) {
   constexpr int kRuns = 12;
@@ -426,13 +437,7 @@ TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
   const sim::SimData clean = d;
   const TimeNs t0 = d.imu.front().t_ns;
   const TimeNs t_a = t0 + 50 * kNsPerS, t_b = t0 + 65 * kNsPerS;
-  for (GnssFix& f : d.gnss) {
-    if (f.t_ns < t_a || f.t_ns >= t_b) continue;
-    const double dt_s = nsToSeconds(f.t_ns - t_a);
-    Eigen::Vector3d p = d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
-    p += Eigen::Vector3d(0.4, 0.3, 0.0) * dt_s;
-    d.frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
-  }
+  addReceiverRamp(&d, t_a, t_b, Eigen::Vector3d(0.4, 0.3, 0.0));
   auto rampRmse = [&](const sim::SimData& data, const SimRun& r) {
     double s = 0.0;
     int n = 0;
@@ -487,12 +492,7 @@ TEST(EstimatorSim, RobustWindowResistsAReceiverRampInRealTime) {
   const sim::SimData clean = d;
   const TimeNs t0 = d.imu.front().t_ns;
   const TimeNs t_a = t0 + 120 * kNsPerS, t_b = t0 + 180 * kNsPerS;
-  for (GnssFix& f : d.gnss) {
-    if (f.t_ns < t_a || f.t_ns >= t_b) continue;
-    Eigen::Vector3d p = d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
-    p += Eigen::Vector3d(1.2, 0.9, 0.0) * nsToSeconds(f.t_ns - t_a);
-    d.frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
-  }
+  addReceiverRamp(&d, t_a, t_b, Eigen::Vector3d(1.2, 0.9, 0.0));
   auto rmse = [](const sim::SimData& data, const SimRun& r, TimeNs a, TimeNs b) {
     double s = 0.0;
     int n = 0;
