@@ -85,15 +85,28 @@ sim::SimOptions urbanDrive(std::uint64_t seed, double duration_s = 90.0) {
   return so;
 }
 
-// A receiver whose fixes drift away at v_enu_mps between t_a and t_b (its own filter
-// coasting), back to the truth from t_b on.
-void addReceiverRamp(sim::SimData* d, TimeNs t_a, TimeNs t_b, const Eigen::Vector3d& v_enu_mps) {
-  for (GnssFix& f : d->gnss) {
-    if (f.t_ns < t_a || f.t_ns >= t_b) continue;
-    Eigen::Vector3d p = d->frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
-    p += v_enu_mps * nsToSeconds(f.t_ns - t_a);
-    d->frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
+// An urban drive whose receiver drifts away at v_enu_mps from start_s to end_s after
+// the first IMU sample (its own filter coasting), back to the truth from then on;
+// `clean` is the same drive with its fixes untouched.
+struct RampScenario {
+  sim::SimData d, clean;
+  TimeNs t_a = 0, t_b = 0;  // ramp start, end
+};
+RampScenario receiverRamp(std::uint64_t seed, double duration_s, double start_s, double end_s,
+                          const Eigen::Vector3d& v_enu_mps) {
+  RampScenario r;
+  r.d = sim::simulate(urbanDrive(seed, duration_s));
+  r.clean = r.d;
+  const TimeNs t0 = r.d.imu.front().t_ns;
+  r.t_a = t0 + secondsToNs(start_s);
+  r.t_b = t0 + secondsToNs(end_s);
+  for (GnssFix& f : r.d.gnss) {
+    if (f.t_ns < r.t_a || f.t_ns >= r.t_b) continue;
+    Eigen::Vector3d p = r.d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
+    p += v_enu_mps * nsToSeconds(f.t_ns - r.t_a);
+    r.d.frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
   }
+  return r;
 }
 
 // Position NEES at the last epoch of independent runs follows chi^2(3 N) / N.
@@ -432,12 +445,10 @@ namespace {
 // states true sigmas, gnss_cov_scale 1) the Cauchy weight of a 1-sigma residual is
 // 0.2, batch RMSE on clean fixes +25 % (c 0.7: +13 %, c 1.0: +5 %; ramp 0.86 / 1.00 / 1.33 m).
 TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
-  sim::SimOptions so = urbanDrive(31, 120.0);
-  sim::SimData d = sim::simulate(so);
-  const sim::SimData clean = d;
-  const TimeNs t0 = d.imu.front().t_ns;
-  const TimeNs t_a = t0 + 50 * kNsPerS, t_b = t0 + 65 * kNsPerS;
-  addReceiverRamp(&d, t_a, t_b, Eigen::Vector3d(0.4, 0.3, 0.0));
+  const RampScenario sc = receiverRamp(31, 120.0, 50.0, 65.0, Eigen::Vector3d(0.4, 0.3, 0.0));
+  const sim::SimData& d = sc.d;
+  const sim::SimData& clean = sc.clean;
+  const TimeNs t_a = sc.t_a, t_b = sc.t_b;
   auto rampRmse = [&](const sim::SimData& data, const SimRun& r) {
     double s = 0.0;
     int n = 0;
@@ -487,12 +498,11 @@ TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
 // rarely disputed, and when they are the per-fix floor of 5 m leaves their metre-level
 // residuals alone.
 TEST(EstimatorSim, RobustWindowResistsAReceiverRampInRealTime) {
-  sim::SimOptions so = urbanDrive(37, 240.0);
-  sim::SimData d = sim::simulate(so);
-  const sim::SimData clean = d;
+  const RampScenario sc = receiverRamp(37, 240.0, 120.0, 180.0, Eigen::Vector3d(1.2, 0.9, 0.0));
+  const sim::SimData& d = sc.d;
+  const sim::SimData& clean = sc.clean;
   const TimeNs t0 = d.imu.front().t_ns;
-  const TimeNs t_a = t0 + 120 * kNsPerS, t_b = t0 + 180 * kNsPerS;
-  addReceiverRamp(&d, t_a, t_b, Eigen::Vector3d(1.2, 0.9, 0.0));
+  const TimeNs t_a = sc.t_a, t_b = sc.t_b;
   auto rmse = [](const sim::SimData& data, const SimRun& r, TimeNs a, TimeNs b) {
     double s = 0.0;
     int n = 0;
