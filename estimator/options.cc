@@ -20,9 +20,11 @@ enum class Rule {
   kPositiveOrInf,  // > 0, +inf allowed
   kAtLeastOne,     // finite, >= 1 (a variance factor that never shrinks)
   kWithinOne,      // finite, |x| <= 1
+  kDuration,       // finite, 0 <= x <= kMaxDurationS (a span added to int64 ns times)
 };
 
 constexpr double kMaxLeverArmM = 100.0;        // |lever arm| above this is a unit error
+constexpr double kMaxDurationS = 1.0e6;        // s (~11 days); far below the int64-ns range
 constexpr double kRotationTolerance = 1.0e-4;  // max |R^T R - I| entry
 
 std::string num(double v) {
@@ -70,9 +72,9 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.real("gnss_loss_scale", o.gnss_loss_scale, "sigma", Rule::kPositive);
   v.real("batch_refine_cauchy_scale", o.batch_refine_cauchy_scale, "sigma (<= 0: off)", Rule::kFinite);
   v.real("batch_refine_min_scale_m", o.batch_refine_min_scale_m, "m", Rule::kNonNegative);
-  v.real("robust_window_s", o.robust_window_s, "s (0: off)", Rule::kNonNegative);
+  v.real("robust_window_s", o.robust_window_s, "s (0: off)", Rule::kDuration);
   v.real("robust_window_trigger", o.robust_window_trigger, "1", Rule::kPositive);
-  v.real("robust_window_hold_s", o.robust_window_hold_s, "s", Rule::kNonNegative);
+  v.real("robust_window_hold_s", o.robust_window_hold_s, "s", Rule::kDuration);
   v.real("robust_window_min_scale_m", o.robust_window_min_scale_m, "m", Rule::kNonNegative);
   v.real("gnss_chi2_gate", o.gnss_chi2_gate, "1 (<= 0: off)", Rule::kFinite);
   v.integer("gnss_gate_max_consecutive", o.gnss_gate_max_consecutive, "fixes", 0);
@@ -143,6 +145,11 @@ struct Validator {
         break;
       case Rule::kWithinOne:
         if (!(std::isfinite(x) && std::abs(x) <= 1.0)) fail(name, "must be finite with |x| <= 1 (got " + num(x) + ")");
+        break;
+      case Rule::kDuration:
+        if (!(std::isfinite(x) && x >= 0.0 && x <= kMaxDurationS)) {
+          fail(name, "must be in [0, " + num(kMaxDurationS) + "] s (got " + num(x) + ")");
+        }
         break;
     }
   }

@@ -208,11 +208,14 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
   const auto t_solve = Clock::now();
   solve(summary);
   // Robust window: while fixes are disputed the window is held long and re-solved
-  // with the Cauchy loss, its solution kept as the warm start and as the
-  // linearization point of the marginalization (smoother_solve.cc).
+  // with the Cauchy loss (smoother_solve.cc). Its solution is the next update's
+  // starting point, and the fixes leaving the window are marginalized with their
+  // Cauchy weight (a ramp the window rejected must not come back through the prior).
   const bool robust = robustWindowActive(input.t_ns);
+  bool cauchy_installed = false;
   if (robust) {
-    const RefineResult r = refineRobust(1, options_.robust_window_min_scale_m);
+    const RefineResult r = refineRobust(1, options_.robust_window_min_scale_m, /*keep_loss=*/true);
+    cauchy_installed = r.applied;
     summary->robust_window = true;
     summary->refine_iterations = r.iterations;
     summary->refine_applied = r.applied;
@@ -221,10 +224,14 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
 
   const auto t_marg = Clock::now();
   const double lag_s = robust ? std::max(options_.lag_s, options_.robust_window_s) : options_.lag_s;
-  while (nodes_.size() > 2 && std::isfinite(lag_s) &&
-         nsToSeconds(nodes_.back()->t_ns - nodes_[1]->t_ns) >= lag_s) {
+  // A window dropping back from the robust length sheds its surplus over several
+  // updates (each marginalization is linear in the window's factors).
+  for (int n = 0; n < kMaxMarginalizationsPerUpdate && nodes_.size() > 2 && std::isfinite(lag_s) &&
+                  nsToSeconds(nodes_.back()->t_ns - nodes_[1]->t_ns) >= lag_s;
+       ++n) {
     marginalizeOldest(summary);
   }
+  if (cauchy_installed) restoreGnssLosses();
   summary->marginalization_time_s = secondsSince(t_marg);
   summary->state_id = j->id;
   summary->window_size = windowSize();
@@ -261,9 +268,11 @@ double FixedLagSmoother::stateCost(const Node& node) const {
 }
 
 bool FixedLagSmoother::evaluateSquared(const FactorRecord& rec, double* s) const {
-  std::vector<const double*> params;
+  std::vector<const double*>& params = eval_params_;  // scratch kept across calls
+  std::vector<double>& r = eval_residuals_;
+  params.clear();
   for (const auto& b : rec.blocks) params.push_back(b.first->data(b.second));
-  std::vector<double> r(static_cast<std::size_t>(rec.cost->num_residuals()));
+  r.resize(static_cast<std::size_t>(rec.cost->num_residuals()));
   if (!rec.cost->Evaluate(params.data(), r.data(), nullptr)) return false;
   *s = 0.0;
   for (double v : r) *s += v * v;

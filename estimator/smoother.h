@@ -141,7 +141,11 @@ class FixedLagSmoother {
   // Re-solve with the Cauchy loss by continuation over `stages` scales, ending at
   // options.batch_refine_cauchy_scale, per fix at least min_scale_m / sigma_fix;
   // restores the solution if a stage fails.
-  RefineResult refineRobust(int stages, double min_scale_m);
+  // keep_loss: leave the Cauchy losses installed after a successful refinement
+  // (restoreGnssLosses() puts the configured loss back).
+  RefineResult refineRobust(int stages, double min_scale_m, bool keep_loss = false);
+  void restoreGnssLosses();
+  static constexpr int kMaxMarginalizationsPerUpdate = 8;  // a shrinking window sheds at most this many nodes per update
   // Robust window (options.robust_window_s): true while the window holds a disputed
   // fix or held one within robust_window_hold_s; updates the hold.
   bool robustWindowActive(TimeNs t_ns);
@@ -151,6 +155,8 @@ class FixedLagSmoother {
   static constexpr double kRefineSolveTime_s = 10.0;  // per refinement stage, s
   RefineResult last_refine_;
   TimeNs robust_until_ns_ = 0;  // robust window held until this time (0: not held)
+  mutable std::vector<const double*> eval_params_;  // evaluateSquared() scratch
+  mutable std::vector<double> eval_residuals_;
   void marginalizeOldest(UpdateSummary* summary);
   void releaseSmoothed();
   NodeOutput output(const Node& node) const;

@@ -123,7 +123,7 @@ bool FixedLagSmoother::solve(UpdateSummary* summary) {
 // graduated non-convexity, Black & Rangarajan 1996, without its convex first stage).
 // Per fix the scale is at least batch_refine_min_scale_m / σ_fix: a residual of a few
 // centimetres is no outlier, however small the receiver's (floored) σ.
-FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust(int stages, double min_scale_m) {
+FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust(int stages, double min_scale_m, bool keep_loss) {
   RefineResult result;
   const double c_final = options_.batch_refine_cauchy_scale;
   if (!(c_final > 0.0) || options_.gnss_loss == RobustLoss::kNone || nodes_.size() < 2 || stages < 1) {
@@ -160,8 +160,9 @@ FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust(int stages, double
     ++result.stages;
   }
   options_ = saved_options;
-  // Back to the configured loss: the released states' state_cost is evaluated with it.
-  for (auto& [loss, sigma_m] : losses) loss->Reset(makeGnssLoss(), ceres::TAKE_OWNERSHIP);
+  // Back to the configured loss (the released states' state_cost is evaluated with
+  // it), unless the caller marginalizes with the Cauchy weights first.
+  if (!ok || !keep_loss) restoreGnssLosses();
   if (!ok) {
     auto it = saved_values.begin();
     for (const auto& [ptr, size] : blocks) {
@@ -172,6 +173,12 @@ FixedLagSmoother::RefineResult FixedLagSmoother::refineRobust(int stages, double
   }
   result.applied = ok;
   return result;
+}
+
+void FixedLagSmoother::restoreGnssLosses() {
+  for (auto& f : factors_) {
+    if (f->gnss_loss != nullptr) f->gnss_loss->Reset(makeGnssLoss(), ceres::TAKE_OWNERSHIP);
+  }
 }
 
 // Robust window (fixed lag). A receiver that ramps away for a minute (the M8T's 6 m/s

@@ -109,6 +109,7 @@ Status ServerConfig::validate() const {
     return bad("log_level must be debug|info|warn|error");
   }
   if (!(estimator.lag_s <= max_lag_s)) return bad("estimator.lag_s exceeds max_lag_s");
+  if (!(estimator.robust_window_s <= max_lag_s)) return bad("estimator.robust_window_s exceeds max_lag_s");
   return estimator.validate();
 }
 

@@ -43,7 +43,7 @@ struct ServerConfig {
   std::size_t max_queued_tasks = 8192;     // per worker (503 above)
   std::size_t max_trajectory_points = 36000;  // stored per session and kind (oldest dropped, counted)
   std::size_t max_trajectory_points_total = 4000000;  // stored over all sessions (~0.5 kB each: ~2 GB); above it each keeps its fair share
-  double max_lag_s = 120.0;                // largest marginalization lag a session may request, s
+  double max_lag_s = 300.0;                // largest window a session may request (lag_s, robust_window_s), s
   double late_tolerance_s = 0.1;           // reorder window: later data merged in time order, s
   double idle_timeout_s = 300.0;           // session closed after this long without requests, s
   bool create_on_first_data = false;       // data for an unknown vehicle creates its session

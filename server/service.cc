@@ -103,6 +103,10 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   if (!(options.lag_s <= config_.max_lag_s)) {
     return makeError(ErrorKind::kInvalidValue, "lag_s exceeds the server's max_lag_s", "options.lag_s");
   }
+  if (!(options.robust_window_s <= config_.max_lag_s)) {
+    return makeError(ErrorKind::kInvalidValue, "robust_window_s exceeds the server's max_lag_s",
+                     "options.robust_window_s");
+  }
   SessionSettings settings;
   settings.late_tolerance_s = spec.late_tolerance_s.value_or(config_.late_tolerance_s);
   settings.idle_timeout_s = spec.idle_timeout_s.value_or(config_.idle_timeout_s);

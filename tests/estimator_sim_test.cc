@@ -498,15 +498,15 @@ TEST(EstimatorSim, BatchRefinementIgnoresADriftingReceiver) {
 // rarely disputed, and when they are the per-fix floor of 5 m leaves their metre-level
 // residuals alone.
 TEST(EstimatorSim, RobustWindowResistsAReceiverRampInRealTime) {
-  const RampScenario sc = receiverRamp(37, 240.0, 120.0, 180.0, Eigen::Vector3d(1.2, 0.9, 0.0));
+  const RampScenario sc = receiverRamp(37, 330.0, 120.0, 180.0, Eigen::Vector3d(1.2, 0.9, 0.0));
   const sim::SimData& d = sc.d;
   const sim::SimData& clean = sc.clean;
   const TimeNs t0 = d.imu.front().t_ns;
   const TimeNs t_a = sc.t_a, t_b = sc.t_b;
-  auto rmse = [](const sim::SimData& data, const SimRun& r, TimeNs a, TimeNs b) {
+  auto rmse = [](const sim::SimData& data, const std::vector<Estimate>& est, TimeNs a, TimeNs b) {
     double s = 0.0;
     int n = 0;
-    for (const Estimate& e : r.fused) {
+    for (const Estimate& e : est) {
       if (e.t_ns < a || e.t_ns >= b) continue;
       s += (posInSim(data, e) - data.truthAt(e.t_ns).p_w_b).squaredNorm();
       ++n;
@@ -515,35 +515,51 @@ TEST(EstimatorSim, RobustWindowResistsAReceiverRampInRealTime) {
   };
   EstimatorOptions on = matchedOptions(d);
   on.nhc = true;  // a car, as the default config: the simulated drive does not slip sideways
+  // A 60 s robust window (default 200 s), so that this run sees it fill, marginalize
+  // ramp fixes with their Cauchy weight, and drop back to the lag once they have left.
+  on.robust_window_s = 60.0;
   EstimatorOptions off = on;
   off.robust_window_s = 0.0;
   const SimRun r_on = runSim(d, on), r_off = runSim(d, off);
   const SimRun c_on = runSim(clean, on), c_off = runSim(clean, off);
-  const TimeNs t_end = t_b + 30 * kNsPerS;
-  const double e_on = rmse(d, r_on, t_a, t_end), e_off = rmse(d, r_off, t_a, t_end);
-  const double k_on = rmse(clean, c_on, t0, d.imu.back().t_ns), k_off = rmse(clean, c_off, t0, d.imu.back().t_ns);
-  std::printf("receiver ramp, real time: RMSE over ramp + 30 s %.2f m robust window, %.2f m plain lag; clean %.3f / %.3f m; "
-              "robust updates %lld ramp, %lld clean\n",
-              e_on, e_off, k_on, k_off, static_cast<long long>(r_on.counters.robust_window_updates),
+  const TimeNs t_end = t_b + 30 * kNsPerS, t_last = d.imu.back().t_ns;
+  const double e_on = rmse(d, r_on.fused, t_a, t_end), e_off = rmse(d, r_off.fused, t_a, t_end);
+  const double f_on = rmse(d, r_on.finals, t_a, t_end);
+  const double k_on = rmse(clean, c_on.fused, t0, t_last), k_off = rmse(clean, c_off.fused, t0, t_last);
+  std::printf("receiver ramp, real time: RMSE over ramp + 30 s %.2f m robust window (finals %.2f m), %.2f m plain lag; "
+              "clean %.3f / %.3f m; robust updates %lld ramp, %lld clean\n",
+              e_on, f_on, e_off, k_on, k_off, static_cast<long long>(r_on.counters.robust_window_updates),
               static_cast<long long>(c_on.counters.robust_window_updates));
   EXPECT_EQ(r_off.counters.robust_window_updates, 0);
   EXPECT_GT(r_on.counters.robust_window_updates, 0);
   EXPECT_LT(e_on, 0.5 * e_off);
+  // The states that left the window are no worse than the real-time ones: the ramp did
+  // not come back through the marginalization prior.
+  EXPECT_LT(f_on, e_on);
   EXPECT_LT(k_on, 1.2 * k_off);
   // Honest fixes (true sigmas) are rarely disputed at p = 0.999: the window stays short.
   EXPECT_LT(c_on.counters.robust_window_updates, static_cast<std::int64_t>(c_on.summaries.size() / 20));
-  // While active the window is held beyond the lag, and every such update says so.
-  int held = 0;
+  // While active the window is held beyond the lag (window sizes in nodes, one per
+  // GNSS epoch here), every such update says so, and at the end it is back to the lag.
+  const double nodes_per_s = d.options.gnss_rate_hz;
+  double held_s = 0.0;
   for (const UpdateSummary& u : r_on.summaries) {
     if (!u.robust_window) continue;
     EXPECT_TRUE(u.refine_applied);
-    held = std::max(held, u.window_size);
+    held_s = std::max(held_s, u.window_size / nodes_per_s);
   }
-  EXPECT_GT(held, static_cast<int>(2 * on.lag_s));
+  EXPECT_GT(held_s, 0.8 * on.robust_window_s);
+  ASSERT_FALSE(r_on.summaries.empty());
+  EXPECT_FALSE(r_on.summaries.back().robust_window);
+  EXPECT_LE(r_on.summaries.back().window_size / nodes_per_s, on.lag_s + 2.0);
   // No robust loss configured, or a batch: no robust window.
   EstimatorOptions none = on;
   none.gnss_loss = RobustLoss::kNone;
   EXPECT_EQ(runSim(d, none).counters.robust_window_updates, 0);
+  EstimatorOptions batch = on;
+  batch.lag_s = std::numeric_limits<double>::infinity();
+  batch.smoothing_latency = std::numeric_limits<int>::max();
+  EXPECT_EQ(runSim(d, batch).counters.robust_window_updates, 0);
 }
 
 }  // namespace

@@ -62,6 +62,7 @@ TEST(ServerConfigJson, ShippedFileRoundTripAndErrors) {
   EXPECT_NE(parseServerConfig(R"({"http_port": "80"})").status().message().find("http_port"), std::string::npos);
   EXPECT_FALSE(parseServerConfig(R"({"late_tolerance_s": -1})").ok());
   EXPECT_FALSE(parseServerConfig(R"({"estimator": {"lag_s": 500}})").ok());  // > max_lag_s
+  EXPECT_FALSE(parseServerConfig(R"({"estimator": {"robust_window_s": 500}})").ok());  // > max_lag_s
   EXPECT_FALSE(parseServerConfig("[1]").ok());
 }
 
@@ -93,7 +94,9 @@ TEST(ServerService, OptionOverridesValidated) {
   EXPECT_EQ(svc.createSession(s).error().field, "options.lag_s");
   s.options_json = R"({"imu": {"gyro_whte": 1}})";
   EXPECT_EQ(httpStatus(svc.createSession(s).error().kind), 422);
-  s.options_json = R"({"smoothing_latency": 3, "lag_s": 8.0})";
+  s.options_json = R"({"lag_s": 8.0, "robust_window_s": 30.0})";  // the robust window is bounded too
+  EXPECT_EQ(svc.createSession(s).error().field, "options.robust_window_s");
+  s.options_json = R"({"smoothing_latency": 3, "lag_s": 8.0, "robust_window_s": 15.0})";
   Outcome<SessionInfo> ok = svc.createSession(s);
   ASSERT_TRUE(ok.ok());
   EXPECT_EQ(ok->tau, 3);

@@ -35,7 +35,7 @@ struct UpdateSummary {
   bool refine_applied = false;        // ... it converged (false: the Huber solution was kept)
   std::vector<std::int64_t> marginalized_ids;
   double build_time_s = 0.0;          // adding factors, s
-  double solve_time_s = 0.0;          // Ceres solve, s
+  double solve_time_s = 0.0;          // window solve (and the robust window's test and Cauchy re-solve), s
   double marginalization_time_s = 0.0;// Schur complement + removal, s
   double total_time_s = 0.0;          // whole update, s
   bool reset = false;                 // the session was re-initialized

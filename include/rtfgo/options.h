@@ -46,7 +46,7 @@ struct EstimatorOptions {
   double batch_refine_min_scale_m = 0.2;  // ... whose scale per fix is at least this over the fix's sigma (cm-level residuals are no outliers), m
   double robust_window_s = 200.0;         // fixed lag: while fixes are disputed, keep states this long and re-solve with that Cauchy loss, s; 0 off
   double robust_window_trigger = 16.27;   // a fix is disputed when its squared residual after the window solve, whitened by the receiver covariance, exceeds this (chi^2(3), p=0.999), 1
-  double robust_window_hold_s = 10.0;     // the long window stays this long after the last disputed fix, s
+  double robust_window_hold_s = 10.0;     // the long window stays while it holds a disputed fix and this long after, s
   double robust_window_min_scale_m = 5.0; // its Cauchy scale per fix is at least this over the fix's sigma, m
   double gnss_chi2_gate = 16.27;          // chi^2(3) gate of a fix vs prediction (p=0.999); <=0 off
   int gnss_gate_max_consecutive = 2;      // after this many step-consistent rejections in a row, re-anchor at the next, fixes
@@ -79,7 +79,7 @@ struct EstimatorOptions {
   int max_iterations = 10;                 // solver iterations per update
   bool chain_solver = true;                // block-tridiagonal Levenberg-Marquardt on the window (false: ceres::Solve)
   double solver_function_tolerance = 1e-6; // relative cost change to stop, 1
-  double max_solve_time_s = 0.05;          // wall-time cap per solve, s
+  double max_solve_time_s = 0.05;          // wall-time cap per solve (a robust-window update runs two), s
   double reintegrate_bias_threshold = 0.02;// re-preintegrate when |Δb| exceeds this (gyro rad/s, accel m/s^2 scaled)
 
   // --- outputs ---
