@@ -190,7 +190,7 @@ void FixedLagSmoother::restoreGnssLosses() {
 // of states and re-solves every update with one Cauchy stage at the batch scale, so
 // the fixes of the last minutes vote against the ramp. Clean receivers (their σ
 // honest or conservative, as F9P, RTK and the walk's) never trigger it, and their
-// results are those of the plain lag.
+// results are those of the plain lag; honest ones (true σ) rarely, at p = 0.999.
 bool FixedLagSmoother::robustWindowActive(TimeNs t_ns) {
   if (!(options_.robust_window_s > options_.lag_s) || std::isinf(options_.lag_s) ||
       !(options_.batch_refine_cauchy_scale > 0.0) || options_.gnss_loss == RobustLoss::kNone) {
