@@ -61,26 +61,37 @@ Result<T> DdsTransport::exchange(dds_entity_t writer, const void* sample, Wait w
   return Status(StatusCode::kIoError, "gave up after " + std::to_string(attempts) + " attempts (" + what + "): " + last);
 }
 
+// exchange() with an answer slot: `key` gets an empty slot in `slots` (acks_ or
+// replies_, under mu_) that the reader thread fills; the wait takes what arrived
+// and clears the slot for a re-send; the slot goes when the exchange ends.
+template <class Map>
+Result<typename Map::mapped_type::value_type> DdsTransport::exchangeFor(Map* slots, const typename Map::key_type& key,
+                                                                        dds_entity_t writer, const void* sample,
+                                                                        const std::string& what) {
+  using T = typename Map::mapped_type::value_type;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    (*slots)[key].reset();
+  }
+  auto wait = [&](double timeout_s) -> std::optional<T> {
+    std::unique_lock<std::mutex> l(mu_);
+    cv_.wait_for(l, std::chrono::duration<double>(timeout_s), [&] { return (*slots)[key].has_value() || stop_; });
+    std::optional<T> got = std::move((*slots)[key]);
+    (*slots)[key].reset();
+    return got;
+  };
+  Result<T> r = exchange<T>(writer, sample, wait, what);
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    slots->erase(key);
+  }
+  return r;
+}
+
 Result<DdsTransport::Ack> DdsTransport::publish(dds_entity_t writer, const void* sample, const std::string& vid,
                                                 std::uint64_t seq) {
   if (Status s = matched(writer, ack_r_); !s.ok()) return s;
-  const AckKey key{vid, seq};
-  {
-    std::lock_guard<std::mutex> l(mu_);
-    acks_[key].reset();
-  }
-  auto wait = [&](double timeout_s) -> std::optional<Ack> {
-    std::unique_lock<std::mutex> l(mu_);
-    cv_.wait_for(l, std::chrono::duration<double>(timeout_s), [&] { return acks_[key].has_value() || stop_; });
-    std::optional<Ack> got = std::move(acks_[key]);
-    acks_[key].reset();
-    return got;
-  };
-  Result<Ack> r = exchange<Ack>(writer, sample, wait, vid + " seq " + std::to_string(seq));
-  {
-    std::lock_guard<std::mutex> l(mu_);
-    acks_.erase(key);
-  }
+  Result<Ack> r = exchangeFor(&acks_, AckKey{vid, seq}, writer, sample, vid + " seq " + std::to_string(seq));
   if (!r.ok()) return r;
   if (r->status != 200) return replyError(r->status, r->error_code.c_str(), r->message.c_str());
   return r;
@@ -89,23 +100,7 @@ Result<DdsTransport::Ack> DdsTransport::publish(dds_entity_t writer, const void*
 Result<DdsTransport::Reply> DdsTransport::call(rtfgo_dds_SessionRequest* q, const std::string& vid) {
   if (vid.empty() || vid.size() > 64) return Status(StatusCode::kInvalidArgument, "vehicle id: 1..64 characters");
   if (Status s = matched(req_w_, rep_r_); !s.ok()) return s;
-  const std::uint64_t id = q->request_id;
-  {
-    std::lock_guard<std::mutex> l(mu_);
-    replies_[id].reset();
-  }
-  auto wait = [&](double timeout_s) -> std::optional<Answer> {
-    std::unique_lock<std::mutex> l(mu_);
-    cv_.wait_for(l, std::chrono::duration<double>(timeout_s), [&] { return replies_[id].has_value() || stop_; });
-    std::optional<Answer> got = std::move(replies_[id]);
-    replies_[id].reset();
-    return got;
-  };
-  Result<Answer> r = exchange<Answer>(req_w_, q, wait, std::string(q->op) + " " + q->vehicle_id);
-  {
-    std::lock_guard<std::mutex> l(mu_);
-    replies_.erase(id);
-  }
+  Result<Answer> r = exchangeFor(&replies_, q->request_id, req_w_, q, std::string(q->op) + " " + q->vehicle_id);
   if (!r.ok()) return r.status();
   if (r->status < 200 || r->status >= 300) return replyError(r->status, r->code.c_str(), r->message.c_str());
   return Reply{r->status, r->message, std::move(r.value().estimates)};

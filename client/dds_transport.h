@@ -92,6 +92,10 @@ class DdsTransport final : public Transport {
   Status matched(dds_entity_t writer, dds_entity_t reader);
   template <class T, class Wait>
   Result<T> exchange(dds_entity_t writer, const void* sample, Wait wait, const std::string& what);
+  template <class Map>  // Map: acks_ or replies_
+  Result<typename Map::mapped_type::value_type> exchangeFor(Map* slots, const typename Map::key_type& key,
+                                                            dds_entity_t writer, const void* sample,
+                                                            const std::string& what);
   Result<Ack> publish(dds_entity_t writer, const void* sample, const std::string& vid, std::uint64_t seq);
   Result<Reply> call(rtfgo_dds_SessionRequest* q, const std::string& vid);
 

@@ -149,6 +149,7 @@ class FixedLagSmoother {
   // Robust window (options.robust_window_s): true while the window holds a disputed
   // fix or held one within robust_window_hold_s; updates the hold.
   bool robustWindowActive(TimeNs t_ns);
+  bool holdsDisputedFix() const;  // a GNSS position factor beyond robust_window_trigger
   bool evaluateSquared(const FactorRecord& rec, double* s) const;  // |r|² at the current solution
   static constexpr int kBatchRefineStages = 3;        // c = 4c_f, 2c_f, c_f
   static constexpr int kRefineIterations = 30;        // per refinement stage

@@ -191,6 +191,21 @@ void FixedLagSmoother::restoreGnssLosses() {
 // the fixes of the last minutes vote against the ramp. Clean receivers (their σ
 // honest or conservative, as F9P, RTK and the walk's) never trigger it, and their
 // results are those of the plain lag; honest ones (true σ) rarely, at p = 0.999.
+bool FixedLagSmoother::holdsDisputedFix() const {
+  for (const auto& f : factors_) {
+    // s is whitened by the covariance the factor uses: the receiver's × gnss_cov_scale
+    // × the online noise scale λ. The test is against the receiver's own claim,
+    // s · gnss_cov_scale · λ ~ χ²(3) for an honest receiver (smaller after the solve),
+    // since both scales widen exactly when a receiver misbehaves.
+    double s = 0.0;
+    if (f->gnss_loss != nullptr && evaluateSquared(*f, &s) &&
+        s * options_.gnss_cov_scale * f->gnss_noise_scale > options_.robust_window_trigger) {
+      return true;
+    }
+  }
+  return false;
+}
+
 bool FixedLagSmoother::robustWindowActive(TimeNs t_ns) {
   if (!(options_.robust_window_s > options_.lag_s) || std::isinf(options_.lag_s) ||
       !(options_.batch_refine_cauchy_scale > 0.0) || options_.gnss_loss == RobustLoss::kNone) {
@@ -200,19 +215,7 @@ bool FixedLagSmoother::robustWindowActive(TimeNs t_ns) {
   // for the robust loss to use, and its residuals reflect the initialization, not
   // the receiver: it is not tested.
   const bool young = nsToSeconds(nodes_.back()->t_ns - nodes_.front()->t_ns) < options_.lag_s;
-  for (const auto& f : factors_) {
-    if (young) break;
-    // s is whitened by the covariance the factor uses: the receiver's × gnss_cov_scale
-    // × the online noise scale λ. The test is against the receiver's own claim,
-    // s · gnss_cov_scale · λ ~ χ²(3) for an honest receiver (smaller after the solve),
-    // since both scales widen exactly when a receiver misbehaves.
-    double s = 0.0;
-    if (f->gnss_loss != nullptr && evaluateSquared(*f, &s) &&
-        s * options_.gnss_cov_scale * f->gnss_noise_scale > options_.robust_window_trigger) {
-      robust_until_ns_ = t_ns + secondsToNs(options_.robust_window_hold_s);
-      break;
-    }
-  }
+  if (!young && holdsDisputedFix()) robust_until_ns_ = t_ns + secondsToNs(options_.robust_window_hold_s);
   return robust_until_ns_ != 0 && t_ns <= robust_until_ns_;
 }
 
