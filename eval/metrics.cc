@@ -6,6 +6,12 @@
 #include "eval/trajectory.h"
 
 namespace rtfgo::eval {
+namespace {
+
+constexpr double kMisleadingNees = 11.34;  // chi2(3 dof) at 0.99
+constexpr double kHazardError_m = 10.0;     // an error this large under a sigma a third of it
+
+}  // namespace
 
 double percentileLinear(std::vector<double> values, double pct) {
   if (values.empty()) return NAN;
@@ -39,8 +45,17 @@ SegmentMetrics summarize(const std::string& segment, const std::vector<EpochErro
   std::vector<double> err_3d;
   double sum_3d2 = 0.0, sum_h2 = 0.0, sum_v2 = 0.0;
   std::vector<int> within(thresholds_m.size(), 0);
+  std::vector<double> error_to_sd;
+  int misleading = 0, hazardous = 0;
   for (const EpochError& e : epochs) {
     if (!e.solved) continue;
+    if (e.sd_enu_m.allFinite() && (e.sd_enu_m.array() > 0.0).all()) {
+      const double nees = e.err_enu_m.cwiseQuotient(e.sd_enu_m).squaredNorm();
+      const double sd_3d = e.sd_enu_m.norm();
+      if (nees > kMisleadingNees) ++misleading;
+      if (e.err_enu_m.norm() > kHazardError_m && sd_3d < kHazardError_m / 3.0) ++hazardous;
+      error_to_sd.push_back(e.err_enu_m.norm() / sd_3d);
+    }
     const double h2 = e.err_enu_m.head<2>().squaredNorm();
     const double v2 = e.err_enu_m.z() * e.err_enu_m.z();
     const double e3 = std::sqrt(h2 + v2);
@@ -59,6 +74,13 @@ SegmentMetrics summarize(const std::string& segment, const std::vector<EpochErro
     for (std::size_t k = 0; k < thresholds_m.size(); ++k) {
       m.availability_at_pct[k] = 100.0 * within[k] / n_all;
     }
+  }
+  m.integrity_epochs = static_cast<int>(error_to_sd.size());
+  if (!error_to_sd.empty()) {
+    const double n = static_cast<double>(error_to_sd.size());
+    m.misleading_pct = 100.0 * misleading / n;
+    m.hazardous_pct = 100.0 * hazardous / n;
+    m.median_error_to_sd = percentileLinear(error_to_sd, 50.0);
   }
   if (!err_3d.empty()) {
     const double n = static_cast<double>(err_3d.size());

@@ -55,4 +55,18 @@ std::string formatMetricsTable(const std::vector<SegmentMetrics>& metrics, const
   return out;
 }
 
+std::string formatIntegrityTable(const std::vector<SegmentMetrics>& metrics) {
+  bool any = false;
+  for (const SegmentMetrics& m : metrics) any = any || m.integrity_epochs > 0;
+  if (!any) return "";
+  std::string out =
+      "| segment | epochs with sd | misleading % (NEES > 11.34) | hazardous % (3D > 10 m, sd < 3.33 m) | "
+      "median 3D error / 3D sd |\n|---|---|---|---|---|\n";
+  for (const SegmentMetrics& m : metrics) {
+    out += "| " + m.segment + " | " + std::to_string(m.integrity_epochs) + " | " + fixed(m.misleading_pct, 1) + " | " +
+           fixed(m.hazardous_pct, 1) + " | " + fixed(m.median_error_to_sd, 2) + " |\n";
+  }
+  return out;
+}
+
 }  // namespace rtfgo::eval

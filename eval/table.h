@@ -24,4 +24,9 @@ std::string formatMetricsCells(const SegmentMetrics& m);
 // header uses the first segment's thresholds.
 std::string formatMetricsTable(const std::vector<SegmentMetrics>& metrics, const std::string& title);
 
+// The integrity of the claimed covariance per segment (misleading / hazardous
+// rates, median error-to-sigma ratio; SegmentMetrics), "" when no segment has
+// epochs with a stated sigma.
+std::string formatIntegrityTable(const std::vector<SegmentMetrics>& metrics);
+
 }  // namespace rtfgo::eval

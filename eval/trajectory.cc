@@ -23,6 +23,7 @@ TimeNs absDiff(TimeNs a, TimeNs b) { return a > b ? a - b : b - a; }
 struct EnuSample {
   TimeNs t_ns;
   Eigen::Vector3d p_enu_m;
+  Eigen::Vector3d sd_enu_m;
 };
 
 template <class P>
@@ -108,7 +109,7 @@ std::vector<EpochError> epochErrors(const std::vector<TruthPoint>& truth_in,
   samples.reserve(est.size());
   for (const EstimatePoint& e : est) {
     if (!std::isfinite(e.lat_deg) || !std::isfinite(e.lon_deg) || !std::isfinite(e.h_m)) continue;
-    samples.push_back({e.t_ns, frame.toEnu(e.lat_deg, e.lon_deg, e.h_m)});
+    samples.push_back({e.t_ns, frame.toEnu(e.lat_deg, e.lon_deg, e.h_m), e.sd_enu_m});
   }
 
   std::vector<std::size_t> rows;
@@ -138,6 +139,7 @@ std::vector<EpochError> epochErrors(const std::vector<TruthPoint>& truth_in,
     Eigen::Vector3d p_est;
     if ((has_before || has_after) && snapsToSample(samples[nearest].t_ns, tp.t_ns, options)) {
       p_est = samples[nearest].p_enu_m;
+      ee.sd_enu_m = samples[nearest].sd_enu_m;
       ee.solved = true;
     } else if (has_before && has_after && samples[i].t_ns - samples[i - 1].t_ns <= max_gap_ns) {
       // Linear interpolation in ENU between the bracketing samples.
@@ -145,6 +147,7 @@ std::vector<EpochError> epochErrors(const std::vector<TruthPoint>& truth_in,
       const EnuSample& b = samples[i];
       const double w = static_cast<double>(tp.t_ns - a.t_ns) / static_cast<double>(b.t_ns - a.t_ns);
       p_est = a.p_enu_m + w * (b.p_enu_m - a.p_enu_m);
+      ee.sd_enu_m = a.sd_enu_m + w * (b.sd_enu_m - a.sd_enu_m);
       ee.solved = true;
     }
     if (ee.solved) ee.err_enu_m = p_est - frame.toEnu(tp.lat_deg, tp.lon_deg, tp.h_m);

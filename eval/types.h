@@ -30,6 +30,9 @@ struct EstimatePoint {
   double lat_deg = 0.0;
   double lon_deg = 0.0;
   double h_m = 0.0;  // ellipsoidal height, m
+  // The claimed 1-sigma of the position along east, north, up, m; NaN = not stated
+  // (the epoch then takes no part in the integrity figures).
+  Eigen::Vector3d sd_enu_m = Eigen::Vector3d::Constant(NAN);
 };
 
 // A time window [start_ns, end_ns], both ends inclusive.
@@ -86,6 +89,12 @@ struct SegmentMetrics {
   double max_3d_m = NAN;
   std::vector<double> thresholds_m;         // theta, m
   std::vector<double> availability_at_pct;  // A(theta): % of ALL truth epochs solved with 3D error <= theta
+  // Integrity of the claimed covariance, over the solved epochs with a stated sigma
+  // (integrity_epochs of them; NaN when none). NEES = sum over E/N/U of (error / sd)^2.
+  int integrity_epochs = 0;
+  double misleading_pct = NAN;      // NEES > chi2(3, 0.99) = 11.34 (a consistent estimate: 1 %)
+  double hazardous_pct = NAN;       // 3D error > 10 m while the 3D sd < 10 m / 3
+  double median_error_to_sd = NAN;  // median of 3D error / 3D sd (consistent: ~1.5 for 3 dof)
 };
 
 // The error of one scored truth epoch: estimate - truth in the ENU frame at
@@ -94,6 +103,7 @@ struct EpochError {
   TimeNs t_ns = 0;
   bool solved = false;
   Eigen::Vector3d err_enu_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sd_enu_m = Eigen::Vector3d::Constant(NAN);  // claimed sigma at the epoch (NaN: not stated)
 };
 
 }  // namespace rtfgo::eval

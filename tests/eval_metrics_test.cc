@@ -80,6 +80,40 @@ TEST(EvalMetrics, ConstantOffsetGivesRmseEqualToOffset) {
   EXPECT_NEAR(e[7].err_enu_m.z(), 12.0, 1e-6);
 }
 
+// Integrity figures: 20 epochs with a 13 m error (3, 4, 12); the first 10 claim sd
+// (1, 1, 1) m (NEES 169: misleading, and 13 m under a 1.73 m 3D sd: hazardous), the
+// next 5 claim (3, 4, 12) m (NEES 3, honest), the last 5 state no sigma.
+TEST(EvalMetrics, MisleadingAndHazardousRatesFollowTheClaimedSigma) {
+  const std::vector<TruthPoint> truth = truthTrack(20, kNsPerS);
+  std::vector<EstimatePoint> est;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    EstimatePoint e = estAt(truth[k].t_ns, track(truth[k].t_ns) + Eigen::Vector3d(3.0, 4.0, 12.0));
+    if (k < 10) e.sd_enu_m = Eigen::Vector3d(1.0, 1.0, 1.0);
+    else if (k < 15) e.sd_enu_m = Eigen::Vector3d(3.0, 4.0, 12.0);
+    est.push_back(e);
+  }
+  const SegmentMetrics m = evaluate(truth, est, {}, allEpochs()).at(0);
+  EXPECT_EQ(m.integrity_epochs, 15);
+  EXPECT_NEAR(m.misleading_pct, 100.0 * 10 / 15, 1e-9);
+  EXPECT_NEAR(m.hazardous_pct, 100.0 * 10 / 15, 1e-9);
+  EXPECT_NEAR(m.median_error_to_sd, 13.0 / std::sqrt(3.0), 1e-6);  // 10 of 15 at 7.5, 5 at 1
+  const std::string table = formatIntegrityTable({m});
+  EXPECT_NE(table.find("| whole | 15 | 66.7 | 66.7 | 7.51 |"), std::string::npos) << table;
+
+  // A consistent sigma (the error itself per axis, NEES 3) is neither misleading nor hazardous.
+  for (EstimatePoint& e : est) e.sd_enu_m = Eigen::Vector3d(3.0, 4.0, 12.0);
+  const SegmentMetrics ok = evaluate(truth, est, {}, allEpochs()).at(0);
+  EXPECT_EQ(ok.integrity_epochs, 20);
+  EXPECT_DOUBLE_EQ(ok.misleading_pct, 0.0);
+  EXPECT_DOUBLE_EQ(ok.hazardous_pct, 0.0);
+  // No sigma anywhere: no integrity figures and no table.
+  for (EstimatePoint& e : est) e.sd_enu_m = Eigen::Vector3d::Constant(NAN);
+  const SegmentMetrics none = evaluate(truth, est, {}, allEpochs()).at(0);
+  EXPECT_EQ(none.integrity_epochs, 0);
+  EXPECT_TRUE(std::isnan(none.misleading_pct));
+  EXPECT_EQ(formatIntegrityTable({none}), "");
+}
+
 TEST(EvalMetrics, InterpolatesLinearlyInEnuBetweenSamples) {
   // 1 Hz estimate on the truth line, 4 Hz truth: interpolation is exact.
   const std::vector<TruthPoint> truth = truthTrack(37, 250 * kMs);

@@ -30,6 +30,10 @@ inline nlohmann::json metricsJson(const std::vector<eval::SegmentMetrics>& metri
       at[std::to_string(static_cast<int>(m.thresholds_m[k]))] = m.availability_at_pct[k];
     }
     s["A_pct"] = at;
+    s["integrity_epochs"] = m.integrity_epochs;
+    s["misleading_pct"] = num(m.misleading_pct);
+    s["hazardous_pct"] = num(m.hazardous_pct);
+    s["median_error_to_sd"] = num(m.median_error_to_sd);
     segments.push_back(s);
   }
   return segments;

@@ -35,6 +35,8 @@ truth.csv, dataset.json) and, with truth present, prints per segment: availabili
   --noise-set NAME       IMU noise: 'config' (default) or a dataset.json set, e.g. imu_noise_published
   --out FILE.pos         write the scored trajectory as RTKLIB .pos
   --csv FILE.csv         write it as CSV with covariance, status and latency
+  --log FILE.csv         write every update (time, fix accepted or why not, NIS, reset and
+                         why, robust window) as CSV: the decisions behind the trajectory
   --json                 print one JSON object (metrics, timing) instead of tables
   --quiet                do not print the options at start-up
   --help                 this text
@@ -59,11 +61,29 @@ double percentile(std::vector<double> v, double p) {
   return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
+// One CSV row per update; text fields are quoted (reasons carry commas).
+bool writeUpdateLog(const std::string& path, const std::vector<rtfgo::UpdateSummary>& updates) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) return false;
+  auto quoted = [](std::string s) {
+    for (char& c : s) if (c == '"') c = '\'';
+    return "\"" + s + "\"";
+  };
+  std::fprintf(f, "t_gps_s,from_gnss,fix_accepted,nis,status,reset,robust_window,window_size,iterations,"
+                  "rejection_reason,reset_reason\n");
+  for (const rtfgo::UpdateSummary& u : updates) {
+    std::fprintf(f, "%.3f,%d,%d,%.4g,%s,%d,%d,%d,%d,%s,%s\n", rtfgo::nsToSeconds(u.t_ns), u.from_gnss ? 1 : 0,
+                 u.fix_accepted ? 1 : 0, u.nis, rtfgo::toString(u.status), u.reset ? 1 : 0, u.robust_window ? 1 : 0,
+                 u.window_size, u.iterations, quoted(u.rejection_reason).c_str(), quoted(u.reset_reason).c_str());
+  }
+  return std::fclose(f) == 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   rtfgo::replay::ReplayConfig cfg;
-  std::string out_pos, out_csv;
+  std::string out_pos, out_csv, out_log;
   bool json = false, quiet = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -115,6 +135,8 @@ int main(int argc, char** argv) {
       out_pos = need("--out");
     } else if (a == "--csv") {
       out_csv = need("--csv");
+    } else if (a == "--log") {
+      out_log = need("--log");
     } else if (a == "--json") {
       json = true;
     } else if (a == "--quiet") {
@@ -148,6 +170,9 @@ int main(int argc, char** argv) {
   if (!out_csv.empty()) {
     rtfgo::Status s = rtfgo::io::writeEstimatesCsv(out_csv, res.outputs);
     if (!s.ok()) std::fprintf(stderr, "rtfgo-replay: %s\n", s.toString().c_str());
+  }
+  if (!out_log.empty() && !writeUpdateLog(out_log, res.updates)) {
+    std::fprintf(stderr, "rtfgo-replay: cannot write %s\n", out_log.c_str());
   }
   const double mean_ms = res.update_times_s.empty() ? 0.0 :
       1e3 * std::accumulate(res.update_times_s.begin(), res.update_times_s.end(), 0.0) / res.update_times_s.size();
@@ -202,6 +227,8 @@ int main(int argc, char** argv) {
               1e3 * res.marginalization_time_s / n_upd);
   if (!res.metrics.empty()) {
     std::printf("%s", rtfgo::eval::formatMetricsTable(res.metrics, cfg.dataset_dir).c_str());
+    const std::string integrity = rtfgo::eval::formatIntegrityTable(res.metrics);
+    if (!integrity.empty()) std::printf("\n%s", integrity.c_str());
   }
   return 0;
 }

@@ -99,6 +99,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
 
   auto record = [&](const std::vector<UpdateSummary>& summaries) {
     for (const UpdateSummary& s : summaries) {
+      res.updates.push_back(s);
       if (s.from_gnss && s.total_time_s > 0.0) res.update_times_s.push_back(s.total_time_s);
       res.build_time_s += s.build_time_s;
       res.solve_time_s += s.solve_time_s;
@@ -179,7 +180,7 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
     for (const io::TruthSample& t : truth.value()) tp.push_back({t.t_ns, t.lat_deg, t.lon_deg, t.h_m});
     std::vector<eval::EstimatePoint> ep;
     for (const Estimate& e : res.outputs) {
-      if (isValid(e)) ep.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m});
+      if (isValid(e)) ep.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m, e.cov_p_m2.diagonal().cwiseSqrt()});
     }
     std::vector<eval::SegmentSpec> segs;
     for (const io::Segment& s : info.value().segments) {

@@ -44,6 +44,7 @@ struct ReplayResult {
   Eigen::Vector3d nhc_point_m = Eigen::Vector3d::Zero();           // IMU -> NHC point at the end, body frame, m
   double wall_time_s = 0.0;                // estimator only (after loading)
   std::vector<double> update_times_s;      // per GNSS-epoch update (whole update), s
+  std::vector<UpdateSummary> updates;      // every update, in order (rtfgo-replay --log)
   double build_time_s = 0.0, solve_time_s = 0.0, marginalization_time_s = 0.0;  // sums over updates, s
   std::size_t solver_iterations = 0;       // sum over updates
   std::vector<std::string> warnings;
