@@ -3,6 +3,7 @@
 // mount calibration from the accepted fixes.
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
@@ -40,6 +41,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
     smoother = std::make_unique<FixedLagSmoother>(options, g_w);
   }
   GnssMeasurement m = gnssMeasurement(fix, frame, options, noise_scale.scale(), imu);
+  summary.gnss_noise_scale = m.noise_scale;
   recent_fixes.push_back(InitFix{fix.t_ns, m.z_w, m.cov_w_m2, m.has_velocity, m.z_v_w});
   if (recent_fixes.size() > 3) recent_fixes.pop_front();
   if (!smoother->initialized()) {
@@ -56,6 +58,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
     r->x0.p_w_b += m.z_w - antennaAtFix(r->x0, m.w_b_radps);
     const auto t0 = std::chrono::steady_clock::now();
     smoother->initialize(r->x0, r->P0, true, m);
+    receiver_cov_w_m2 = m.cov_w_m2;
     fixes_since_start = 1;
     last_accepted_fix_t_ns = fix.t_ns;
     newest_node_fused = true;
@@ -100,7 +103,23 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
   summary.nis = nu.dot(S.ldlt().solve(nu));
   // The noise scale learns from every screened fix, against the covariance as
   // configured (m.cov_w_m2 carries the scale learnt from the fixes before).
-  noise_scale.update(fix.t_ns, nu, HPHt, fixCovariance(fix, frame, options, 1.0));
+  const Eigen::Matrix3d cov_configured = fixCovariance(fix, frame, options, 1.0);
+  noise_scale.update(fix.t_ns, nu, HPHt, cov_configured);
+  // Fixes that agree with each other, not with the state, win (fix_consensus.h).
+  consensus.add(fix.t_ns, nu, cov_configured);
+  // Disputed against the receiver's covariance as configured: the learnt noise scale
+  // makes a drifted state look consistent with fixes it can no longer follow.
+  const Eigen::Matrix3d S_configured = HPHt + cov_configured;
+  const bool disputed = options.gnss_chi2_gate > 0.0 && nu.dot(S_configured.ldlt().solve(nu)) > options.gnss_chi2_gate;
+  std::optional<Consensus> c;
+  if (disputed) c = consensus.find(fix.t_ns, HPHt, P_pred.block<3, 3>(kIdxV, kIdxV));
+  if (c) {
+    screen.clear();
+    noise_scale.restart(c->receiver_scale);
+    reanchorAtConsensus(fix, m, *c, &summary);
+    out->push_back(summary);
+    return m;
+  }
   const bool gate_on = options.gnss_chi2_gate > 0.0 && fixes_since_start >= kGateWarmupFixes;
   const FixDecision d =
       screen.decide(gate_on ? std::optional<double>(summary.nis) : std::nullopt,
@@ -124,6 +143,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
   summary.fix_accepted = accept;
   summary.status = accept ? EstimateStatus::kFused : EstimateStatus::kPropagating;
   if (accept) {
+    receiver_cov_w_m2 = m.cov_w_m2;
     ++fixes_since_start;
     last_accepted_fix_t_ns = fix.t_ns;
     ++counters.gnss_accepted;
@@ -168,16 +188,58 @@ void Estimator::Impl::reanchor(const GnssFix& fix, const GnssMeasurement& m, con
   Matrix15d P0 = Matrix15d::Zero();
   P0.block<3, 3>(kIdxP, kIdxP) = m.cov_w_m2;
   P0.block<3, 3>(kIdxTheta, kIdxTheta) = P.block<3, 3>(kIdxTheta, kIdxTheta);
-  P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal() = P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal().cwiseMax(0.1 * 0.1);
   P0.block<3, 3>(kIdxV, kIdxV).diagonal().setConstant(sv * sv);
   P0.block<6, 6>(kIdxBa, kIdxBa) = P.block<6, 6>(kIdxBa, kIdxBa);
+  restartWindow(x, P0, m, "re-anchored at a fix: " + why, t0, summary);
+}
+
+// Restarts the window at a consensus of the recent fixes (fix_consensus.h): the
+// predicted state moved by the consensus line (position and velocity), attitude and
+// biases kept; the fix of this epoch is attached when it is one of the consensus.
+void Estimator::Impl::reanchorAtConsensus(const GnssFix& fix, const GnssMeasurement& m, const Consensus& c,
+                                          UpdateSummary* summary) {
+  const auto t0 = std::chrono::steady_clock::now();
+  NavState x;
+  Matrix15d P;
+  smoother->predict(preintegrate(fix.t_ns), &x, &P);
+  x.t_ns = fix.t_ns;
+  x.p_w_b += c.dp_w;
+  x.v_w += c.dv_w;
+  Matrix15d P0 = Matrix15d::Zero();
+  // The line fit's covariance treats the inliers as independent; receiver errors are
+  // not, so the position keeps one fix's uncertainty (the fit's times the inliers).
+  P0.block<3, 3>(kIdxP, kIdxP) = c.cov_p_m2 * c.inliers;
+  P0.block<3, 3>(kIdxTheta, kIdxTheta) = P.block<3, 3>(kIdxTheta, kIdxTheta);
+  P0.block<3, 3>(kIdxV, kIdxV) = c.cov_v_m2ps2 * c.inliers + P.block<3, 3>(kIdxV, kIdxV);
+  P0.block<6, 6>(kIdxBa, kIdxBa) = P.block<6, 6>(kIdxBa, kIdxBa);
+  char why[160];
+  std::snprintf(why, sizeof(why), "consensus of %d fixes over %.1f s (%d agreed with the state): moved %.1f m",
+                c.inliers, c.span_s, c.agree_with_state, c.dp_w.norm());
+  restartWindow(x, P0, c.newest_is_inlier ? std::optional<GnssMeasurement>(m) : std::nullopt, why, t0, summary);
+  if (!c.newest_is_inlier) {
+    summary->fix_accepted = false;
+    ++counters.gnss_gated;
+    --counters.gnss_accepted;
+  }
+}
+
+// Starts the window again at x (covariance P0, attitude sigma floored at 0.1 rad),
+// with the fix m attached if given: the re-anchor's common end.
+void Estimator::Impl::restartWindow(const NavState& x, Matrix15d P0, const std::optional<GnssMeasurement>& m,
+                                    const std::string& why, std::chrono::steady_clock::time_point t0,
+                                    UpdateSummary* summary) {
+  NavState x_pred;
+  Matrix15d P_pred;
+  smoother->predict(preintegrate(x.t_ns), &x_pred, &P_pred);
+  P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal() = P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal().cwiseMax(0.1 * 0.1);
   releaseWindow();
   smoother->initialize(x, P0, true, m);
+  consensus.correct(x.t_ns, x.p_w_b - x_pred.p_w_b, x.v_w - x_pred.v_w);
   fixes_since_start = 1;
   consecutive_high_nis = 0;
   ++counters.resets;
   summary->reset = true;
-  summary->reset_reason = "re-anchored at a fix: " + why;
+  summary->reset_reason = why;
   summary->fix_accepted = true;
   summary->state_id = smoother->newestId();
   summary->window_size = smoother->windowSize();
@@ -185,12 +247,15 @@ void Estimator::Impl::reanchor(const GnssFix& fix, const GnssMeasurement& m, con
   summary->total_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   last_summary = *summary;
   newest_state_cost = smoother->initialized() ? smoother->newestStateCost() : 0.0;
-  last_accepted_fix_t_ns = fix.t_ns;
-  newest_node_fused = true;
+  if (m) {
+    last_accepted_fix_t_ns = x.t_ns;
+    receiver_cov_w_m2 = m->cov_w_m2;
+  }
+  newest_node_fused = m.has_value();
   ++counters.gnss_accepted;
   collectOutputs();
   resetPropagation();
-  imu.dropBefore(fix.t_ns - secondsToNs(std::max(2.0, 2.0 * options.init_static_s)));
+  imu.dropBefore(x.t_ns - secondsToNs(std::max(2.0, 2.0 * options.init_static_s)));
 }
 
 void Estimator::Impl::reset(const std::string& why, UpdateSummary* summary) {
@@ -201,6 +266,7 @@ void Estimator::Impl::reset(const std::string& why, UpdateSummary* summary) {
   init->reset();
   prop.reset();
   screen.clear();
+  consensus.clear();
   last_accepted_z.reset();
   consecutive_high_nis = 0;
   ++counters.resets;

@@ -7,6 +7,7 @@
 // with the stateless pieces in gnss_measurement.h and zupt_decision.h.
 #pragma once
 
+#include <chrono>
 #include <deque>
 #include <limits>
 #include <memory>
@@ -15,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "estimator/fix_consensus.h"
 #include "estimator/fix_screen.h"
 #include "estimator/geodesy.h"
 #include "estimator/gnss_noise_scale.h"
@@ -28,13 +30,19 @@ namespace rtfgo {
 
 struct Estimator::Impl {
   explicit Impl(const EstimatorOptions& o)
-      : options(o), screen(o), noise_scale(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
+      : options(o), screen(o), consensus(ConsensusOptions{o.gnss_consensus_window_s, o.gnss_consensus_min_fixes,
+                                                     o.gnss_consensus_min_span_s}),
+        noise_scale(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
 
   EstimatorOptions options;
   FixScreen screen;  // absolute chi^2 gate + fix-to-fix step test (fix_screen.h)
+  FixConsensus consensus;  // recent fixes against the state's trajectory (fix_consensus.h)
   GnssNoiseScale noise_scale;  // online receiver-covariance scale (gnss_noise_scale.h); kept across resets
   MountCalibration mount;  // online R_v_b refinement for the NHC (mount_calibration.h)
-  std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;  // previous accepted fix (antenna, world)
+  std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;
+  // The newest accepted fix's covariance as weighted (m²): the receiver error that
+  // persists from fix to fix, added to the output covariance (output_consider_gnss_error).
+  std::optional<Eigen::Matrix3d> receiver_cov_w_m2;  // previous accepted fix (antenna, world)
   LocalFrame frame;
   Eigen::Vector3d g_w = Eigen::Vector3d(0, 0, -9.80665);
   ImuBuffer imu;
@@ -63,6 +71,9 @@ struct Estimator::Impl {
   GnssMeasurement applyFix(const GnssFix& fix, std::vector<UpdateSummary>* out);
   void reanchor(const GnssFix& fix, const GnssMeasurement& m, const std::string& why, bool velocity_from_fixes,
                 UpdateSummary* summary);
+  void reanchorAtConsensus(const GnssFix& fix, const GnssMeasurement& m, const Consensus& c, UpdateSummary* summary);
+  void restartWindow(const NavState& x, Matrix15d P0, const std::optional<GnssMeasurement>& m, const std::string& why,
+                     std::chrono::steady_clock::time_point t0, UpdateSummary* summary);
   void reset(const std::string& why, UpdateSummary* summary);
   void calibrateMount(TimeNs t_ns, const Eigen::Vector3d& z_w);
 

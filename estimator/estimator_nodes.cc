@@ -23,6 +23,7 @@ void Estimator::Impl::addNode(TimeNs t_ns, const std::optional<GnssMeasurement>&
   in.is_gnss_epoch = is_gnss_epoch;
   in.w_b_radps = imu.at(t_ns).w_b - smoother->newest().b_g;
   in.zupt = options.zupt && stationaryAt(*smoother, imu, options, g_w, t_ns, in.pre);
+  const NavState x_pred = in.pre->predict(smoother->newest(), g_w);
   smoother->addNode(in, summary);
   ++counters.nodes;
   if (summary->robust_window) ++counters.robust_window_updates;
@@ -37,6 +38,7 @@ void Estimator::Impl::addNode(TimeNs t_ns, const std::optional<GnssMeasurement>&
     reset(!finite ? "non-finite state" : "solver failure: " + summary->termination, summary);
     return;
   }
+  consensus.correct(t_ns, x.p_w_b - x_pred.p_w_b, x.v_w - x_pred.v_w);
   collectOutputs();
   resetPropagation();
   imu.dropBefore(t_ns - secondsToNs(std::max(2.0, 2.0 * options.init_static_s)));

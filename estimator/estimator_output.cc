@@ -47,6 +47,12 @@ Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, Esti
   e.b_a = x.b_a;
   e.b_g = x.b_g;
   e.cov_p_m2 = P.block<3, 3>(kIdxP, kIdxP);
+  // The smoother weighs its fixes as independent, so its covariance shrinks with every
+  // fix; a receiver's error is correlated over minutes (multipath, atmosphere, its own
+  // filter), and what it shares from fix to fix no averaging removes. The output
+  // therefore keeps the newest fix's covariance on top: a consider term, as for an
+  // unestimated bias with that covariance (the estimate itself is unchanged).
+  if (options.output_consider_gnss_error && receiver_cov_w_m2) e.cov_p_m2 += *receiver_cov_w_m2;
   e.cov_theta_rad2 = P.block<3, 3>(kIdxTheta, kIdxTheta);
   e.cov_v_m2ps2 = P.block<3, 3>(kIdxV, kIdxV);
   e.latency.measurement_t_ns = last_accepted_fix_t_ns == std::numeric_limits<TimeNs>::min() ? 0 : last_accepted_fix_t_ns;

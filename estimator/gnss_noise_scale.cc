@@ -48,6 +48,13 @@ double GnssNoiseScale::correlation() const {
   return std::min(std::max(lag1_ / power_, 0.0), kMaxCorrelation);
 }
 
+void GnssNoiseScale::restart(double lambda) {
+  if (std::isfinite(lambda)) lambda_ = std::max(1.0, lambda);
+  lag1_ = 0.0;
+  power_ = 3.0;
+  u_prev_t_ns_.reset();
+}
+
 double GnssNoiseScale::scale() const {
   if (!enabled()) return 1.0;
   const double rho = options_.gnss_noise_scale_correlation ? correlation() : 0.0;

@@ -45,6 +45,10 @@ class GnssNoiseScale {
   // One screened fix: nu = innovation (m), HPHt = H P_pred Hᵀ (m²), Sigma = the fix
   // covariance WITHOUT scale() (m²). No-op when disabled.
   void update(TimeNs t_ns, const Eigen::Vector3d& nu, const Eigen::Matrix3d& HPHt, const Eigen::Matrix3d& Sigma);
+  // Starts the estimate again at lambda (>= 1), from a source that does not depend on
+  // the state (the scatter of a fix consensus, fix_consensus.h): innovations against a
+  // drifted state had grown λ, and λ had let the state drift further.
+  void restart(double lambda);
   // The factor applied to the configured fix covariance, >= 1.
   double scale() const;
   double lambda() const { return lambda_; }          // variance component (unclamped below 1)

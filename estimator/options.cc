@@ -119,6 +119,10 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.real("nis_reset_threshold", o.nis_reset_threshold, "1 (inf = never)", Rule::kPositiveOrInf);
   v.integer("nis_reset_epochs", o.nis_reset_epochs, "epochs", 1);
   v.real("reanchor_outage_s", o.reanchor_outage_s, "s", Rule::kPositive);
+  v.flag("output_consider_gnss_error", o.output_consider_gnss_error);
+  v.real("gnss_consensus_window_s", o.gnss_consensus_window_s, "s (0: off)", Rule::kDuration);
+  v.integer("gnss_consensus_min_fixes", o.gnss_consensus_min_fixes, "fixes", 2);
+  v.real("gnss_consensus_min_span_s", o.gnss_consensus_min_span_s, "s", Rule::kDuration);
 }
 
 // Collects one message per out-of-range field.

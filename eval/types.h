@@ -94,7 +94,7 @@ struct SegmentMetrics {
   int integrity_epochs = 0;
   double misleading_pct = NAN;      // NEES > chi2(3, 0.99) = 11.34 (a consistent estimate: 1 %)
   double hazardous_pct = NAN;       // 3D error > 10 m while the 3D sd < 10 m / 3
-  double median_error_to_sd = NAN;  // median of 3D error / 3D sd (consistent: ~1.5 for 3 dof)
+  double median_error_to_sd = NAN;  // median of 3D error / 3D sd (consistent, equal sigmas: 0.89)
 };
 
 // The error of one scored truth epoch: estimate - truth in the ENU frame at

@@ -89,6 +89,10 @@ std::vector<Binding> bindings(EstimatorOptions& o) {
       {"nis_reset_threshold", Kind::kReal, &o.nis_reset_threshold},
       {"nis_reset_epochs", Kind::kInt, &o.nis_reset_epochs},
       {"reanchor_outage_s", Kind::kReal, &o.reanchor_outage_s},
+      {"output_consider_gnss_error", Kind::kBool, &o.output_consider_gnss_error},
+      {"gnss_consensus_window_s", Kind::kReal, &o.gnss_consensus_window_s},
+      {"gnss_consensus_min_fixes", Kind::kInt, &o.gnss_consensus_min_fixes},
+      {"gnss_consensus_min_span_s", Kind::kReal, &o.gnss_consensus_min_span_s},
   };
 }
 

@@ -92,6 +92,10 @@ EstimatorOptions allChanged() {
   o.nis_reset_threshold = 50.0;
   o.nis_reset_epochs = 5;
   o.reanchor_outage_s = 12.0;
+  o.output_consider_gnss_error = false;
+  o.gnss_consensus_window_s = 20.0;
+  o.gnss_consensus_min_fixes = 5;
+  o.gnss_consensus_min_span_s = 3.0;
   return o;
 }
 

@@ -115,7 +115,9 @@ TEST(EstimatorSim, PositionNeesInsideChi2Bounds) {
   double nees_sum = 0.0;
   for (int k = 0; k < kRuns; ++k) {
     sim::SimData d = sim::simulate(urbanDrive(100 + k, 60.0));
-    SimRun r = runSim(d, matchedOptions(d));
+    EstimatorOptions o = matchedOptions(d);
+    o.output_consider_gnss_error = false;  // the smoother's own covariance: the simulated errors are white
+    SimRun r = runSim(d, o);
     ASSERT_FALSE(r.fused.empty());
     const Estimate& e = r.fused.back();
     const Eigen::Vector3d err = posInSim(d, e) - d.truthAt(e.t_ns).p_w_b;

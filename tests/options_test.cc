@@ -93,6 +93,10 @@ std::vector<Case> cases() {
       {"nis_reset_threshold", [](O o) { o.nis_reset_threshold = kInf; }, [](O o) { o.nis_reset_threshold = 0.0; }},
       {"nis_reset_epochs", [](O o) { o.nis_reset_epochs = 1; }, [](O o) { o.nis_reset_epochs = 0; }},
       {"reanchor_outage_s", [](O o) { o.reanchor_outage_s = 10.0; }, [](O o) { o.reanchor_outage_s = 0.0; }},
+      {"output_consider_gnss_error", [](O o) { o.output_consider_gnss_error = false; }, nullptr},
+      {"gnss_consensus_window_s", [](O o) { o.gnss_consensus_window_s = 30.0; }, [](O o) { o.gnss_consensus_window_s = -1.0; }},
+      {"gnss_consensus_min_fixes", [](O o) { o.gnss_consensus_min_fixes = 6; }, [](O o) { o.gnss_consensus_min_fixes = 1; }},
+      {"gnss_consensus_min_span_s", [](O o) { o.gnss_consensus_min_span_s = 0.0; }, [](O o) { o.gnss_consensus_min_span_s = kNan; }},
   };
 }
 

@@ -25,6 +25,7 @@ struct UpdateSummary {
   bool fix_accepted = false;          // the fix passed the gate and was added
   std::string rejection_reason;       // why a fix was not used ("" if accepted)
   double nis = 0.0;                   // normalized innovation squared of the fix, 1
+  double gnss_noise_scale = 1.0;      // the receiver-covariance scale the fix was weighted with, 1
   int iterations = 0;                 // solver iterations
   double initial_cost = 0.0, final_cost = 0.0;  // Ceres costs, 1
   std::string termination;            // Ceres termination type

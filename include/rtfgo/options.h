@@ -96,6 +96,10 @@ struct EstimatorOptions {
   double nis_reset_threshold = 100.0;      // mean NIS over the window above this -> reset, 1
   int nis_reset_epochs = 10;               // ... sustained this many epochs, epochs
   double reanchor_outage_s = 30.0;         // GNSS silent this long -> re-anchor at the next fix, s
+  bool output_consider_gnss_error = true;   // output position covariance += the newest fix's (correlated receiver error)
+  double gnss_consensus_window_s = 0.0;    // fixes kept for the consensus re-anchor (fix_consensus.h), s; 0 off
+  int gnss_consensus_min_fixes = 4;        // fixes agreeing with each other a consensus needs, 1
+  double gnss_consensus_min_span_s = 4.0;  // time those fixes must span, s
 
   Status validate() const;
   std::string toString() const;

@@ -69,11 +69,11 @@ bool writeUpdateLog(const std::string& path, const std::vector<rtfgo::UpdateSumm
     for (char& c : s) if (c == '"') c = '\'';
     return "\"" + s + "\"";
   };
-  std::fprintf(f, "t_gps_s,from_gnss,fix_accepted,nis,status,reset,robust_window,window_size,iterations,"
+  std::fprintf(f, "t_gps_s,from_gnss,fix_accepted,nis,noise_scale,status,reset,robust_window,window_size,iterations,"
                   "rejection_reason,reset_reason\n");
   for (const rtfgo::UpdateSummary& u : updates) {
-    std::fprintf(f, "%.3f,%d,%d,%.4g,%s,%d,%d,%d,%d,%s,%s\n", rtfgo::nsToSeconds(u.t_ns), u.from_gnss ? 1 : 0,
-                 u.fix_accepted ? 1 : 0, u.nis, rtfgo::toString(u.status), u.reset ? 1 : 0, u.robust_window ? 1 : 0,
+    std::fprintf(f, "%.3f,%d,%d,%.4g,%.4g,%s,%d,%d,%d,%d,%s,%s\n", rtfgo::nsToSeconds(u.t_ns), u.from_gnss ? 1 : 0,
+                 u.fix_accepted ? 1 : 0, u.nis, u.gnss_noise_scale, rtfgo::toString(u.status), u.reset ? 1 : 0, u.robust_window ? 1 : 0,
                  u.window_size, u.iterations, quoted(u.rejection_reason).c_str(), quoted(u.reset_reason).c_str());
   }
   return std::fclose(f) == 0;

@@ -1,0 +1,83 @@
+// The output covariance against a receiver whose error persists from fix to fix (a
+// slowly varying bias of several metres, reported honestly in each fix's covariance):
+// the smoother, weighing its fixes as independent, claims far less error than it has
+// unless the output keeps the receiver's share (output_consider_gnss_error).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rtfgo/estimator.h"
+#include "tests/sim/simulator.h"
+#include "tests/support/sim_noise.h"
+
+namespace rtfgo {
+namespace {
+
+constexpr double kMisleadingNees = 11.34;  // chi2(3, 0.99)
+
+// A 240 s urban drive; every fix carries bias(t) = (3 sin(2πt/170), 3 cos(2πt/230),
+// 5 sin(2πt/310)) m on top of the simulator's white noise, and reports the white
+// variance plus the bias's (A²/2 per axis).
+sim::SimData biasedDrive(std::uint64_t seed) {
+  sim::SimOptions so;
+  so.motion = sim::Motion::kUrbanDrive;
+  so.duration_s = 240.0;
+  so.seed = seed;
+  so.imu_noise = test::simMemsNoise();
+  sim::SimData d = sim::simulate(so);
+  const TimeNs t0 = d.imu.front().t_ns;
+  const Eigen::Vector3d amp(3.0, 3.0, 5.0);
+  for (GnssFix& f : d.gnss) {
+    const double t = nsToSeconds(f.t_ns - t0);
+    const Eigen::Vector3d b(amp.x() * std::sin(2 * M_PI * t / 170.0), amp.y() * std::cos(2 * M_PI * t / 230.0),
+                            amp.z() * std::sin(2 * M_PI * t / 310.0));
+    Eigen::Vector3d p = d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m);
+    d.frame.toLlh(p + b, &f.lat_deg, &f.lon_deg, &f.h_m);
+    f.cov_enu_m2.diagonal() += 0.5 * amp.cwiseProduct(amp);
+  }
+  return d;
+}
+
+// % of the fused real-time estimates after the first 30 s whose NEES (per axis, as
+// the evaluator scores it) exceeds chi2(3, 0.99).
+double misleadingPct(const sim::SimData& d, bool consider) {
+  EstimatorOptions o;
+  o.imu = d.options.imu_noise;
+  o.l_b_ant_m = d.options.l_b_ant;
+  o.R_v_b = d.R_v_b;
+  o.nhc = false;
+  o.output_consider_gnss_error = consider;
+  auto est = Estimator::create(o);
+  EXPECT_TRUE(est.ok());
+  std::size_t g = 0;
+  int n = 0, misleading = 0;
+  const TimeNs t_skip = d.imu.front().t_ns + 30 * kNsPerS;
+  for (const ImuSample& s : d.imu) {
+    EXPECT_TRUE(est.value()->addImu(s).ok());
+    for (; g < d.gnss.size() && d.gnss[g].t_ns <= s.t_ns; ++g) {
+      EXPECT_TRUE(est.value()->addGnss(d.gnss[g]).ok());
+      const Estimate e = est.value()->current(d.gnss[g].t_ns);
+      if (e.status != EstimateStatus::kFused || e.t_ns < t_skip) continue;
+      const Eigen::Vector3d err = d.frame.toEnu(e.lat_deg, e.lon_deg, e.h_m) - d.truthAt(e.t_ns).p_w_b;
+      const double nees = err.cwiseQuotient(e.cov_p_m2.diagonal().cwiseSqrt()).squaredNorm();
+      ++n;
+      if (nees > kMisleadingNees) ++misleading;
+    }
+  }
+  EXPECT_GT(n, 150);
+  return n ? 100.0 * misleading / n : 100.0;
+}
+
+TEST(GnssIntegrity, AConsiderTermCoversAPersistentReceiverError) {
+  for (std::uint64_t seed : {3u, 4u}) {
+    const sim::SimData d = biasedDrive(seed);
+    const double without = misleadingPct(d, false);
+    const double with = misleadingPct(d, true);
+    RecordProperty("misleading_pct_seed" + std::to_string(seed), std::to_string(without) + " -> " + std::to_string(with));
+    EXPECT_GT(without, 20.0) << "seed " << seed;  // the smoother alone is misleading
+    EXPECT_LE(with, 5.0) << "seed " << seed;
+  }
+}
+
+}  // namespace
+}  // namespace rtfgo
