@@ -111,6 +111,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
   // makes a drifted state look consistent with fixes it can no longer follow.
   const Eigen::Matrix3d S_configured = HPHt + cov_configured;
   const bool disputed = options.gnss_chi2_gate > 0.0 && nu.dot(S_configured.ldlt().solve(nu)) > options.gnss_chi2_gate;
+  if (disputed) disputed_until_ns = fix.t_ns + secondsToNs(EstimateIntegrity::kDegradedHold_s);
   std::optional<Consensus> c;
   if (disputed) c = consensus.find(fix.t_ns, HPHt, P_pred.block<3, 3>(kIdxV, kIdxV));
   if (c) {

@@ -42,7 +42,8 @@ struct Estimator::Impl {
   std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;
   // The newest accepted fix's covariance as weighted (m²): the receiver error that
   // persists from fix to fix, added to the output covariance (output_consider_gnss_error).
-  std::optional<Eigen::Matrix3d> receiver_cov_w_m2;  // previous accepted fix (antenna, world)
+  std::optional<Eigen::Matrix3d> receiver_cov_w_m2;
+  TimeNs disputed_until_ns = std::numeric_limits<TimeNs>::min();  // integrity degraded up to this time  // previous accepted fix (antenna, world)
   LocalFrame frame;
   Eigen::Vector3d g_w = Eigen::Vector3d(0, 0, -9.80665);
   ImuBuffer imu;

@@ -1,6 +1,7 @@
 // Estimator::Impl: the outputs. Real-time (current) estimates from the newest node
 // and the running IMU preintegration; smoothed and final estimates from the nodes
 // the smoother releases.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -53,6 +54,11 @@ Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, Esti
   // therefore keeps the newest fix's covariance on top: a consider term, as for an
   // unestimated bias with that covariance (the estimate itself is unchanged).
   if (options.output_consider_gnss_error && receiver_cov_w_m2) e.cov_p_m2 += *receiver_cov_w_m2;
+  const Eigen::Matrix2d P_h = e.cov_p_m2.topLeftCorner<2, 2>();
+  const double semi_major2 = 0.5 * (P_h.trace() + std::hypot(P_h(0, 0) - P_h(1, 1), 2.0 * P_h(0, 1)));
+  e.integrity.protection_h_m = EstimateIntegrity::kH * std::sqrt(std::max(0.0, semi_major2));
+  e.integrity.protection_v_m = EstimateIntegrity::kV * std::sqrt(std::max(0.0, e.cov_p_m2(2, 2)));
+  e.integrity.degraded = x.t_ns <= disputed_until_ns;
   e.cov_theta_rad2 = P.block<3, 3>(kIdxTheta, kIdxTheta);
   e.cov_v_m2ps2 = P.block<3, 3>(kIdxV, kIdxV);
   e.latency.measurement_t_ns = last_accepted_fix_t_ns == std::numeric_limits<TimeNs>::min() ? 0 : last_accepted_fix_t_ns;

@@ -118,7 +118,8 @@ Status writeEstimatesCsv(const std::string& path, const std::vector<Estimate>& e
       "t_gps_s,kind,status,state_id,lat_deg,lon_deg,h_m,p_e_m,p_n_m,p_u_m,v_e_mps,v_n_mps,v_u_mps,"
       "roll_deg,pitch_deg,yaw_deg,b_ax_mps2,b_ay_mps2,b_az_mps2,b_gx_radps,b_gy_radps,b_gz_radps,"
       "sd_p_e_m,sd_p_n_m,sd_p_u_m,sd_v_e_mps,sd_v_n_mps,sd_v_u_mps,sd_theta_x_rad,sd_theta_y_rad,sd_theta_z_rad,"
-      "meas_t_gps_s,solve_time_s,iterations,window_size,tau,lag_s,refined_epochs,since_last_fix_s,fixes_rejected\n",
+      "meas_t_gps_s,solve_time_s,iterations,window_size,tau,lag_s,refined_epochs,since_last_fix_s,fixes_rejected,"
+      "integrity,hpl_m,vpl_m\n",
       f.get());
   for (const Estimate& e : estimates) {
     const Eigen::Vector3d rpy = eulerZyxFromRotation(e.q_w_b.normalized().toRotationMatrix()) * kRadToDeg;
@@ -137,7 +138,8 @@ Status writeEstimatesCsv(const std::string& path, const std::vector<Estimate>& e
     row += "," + formatNsAsSeconds(l.measurement_t_ns) + "," + real(l.solve_time_s, "%.6g") + "," +
            std::to_string(l.iterations) + "," + std::to_string(l.window_size) + "," + std::to_string(l.tau) + "," +
            real(l.lag_s, "%.6g") + "," + std::to_string(l.refined_epochs) + "," + real(l.since_last_fix_s, "%.4f") +
-           "," + std::to_string(l.fixes_rejected) + "\n";
+           "," + std::to_string(l.fixes_rejected) + "," + (e.integrity.degraded ? "degraded" : "nominal") + "," +
+           real(e.integrity.protection_h_m, "%.4g") + "," + real(e.integrity.protection_v_m, "%.4g") + "\n";
     std::fputs(row.c_str(), f.get());
   }
   return finish(std::move(f), path);

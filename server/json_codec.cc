@@ -47,6 +47,9 @@ json estimateObject(const std::string& vehicle_id, const EstimateOut& o) {
   j["sd_p_enu_m"] = sdOf(e.cov_p_m2);
   j["sd_v_enu_mps"] = sdOf(e.cov_v_m2ps2);
   j["sd_theta_rad"] = sdOf(e.cov_theta_rad2);
+  j["integrity"] = {{"status", e.integrity.degraded ? "degraded" : "nominal"},
+                    {"protection_h_m", num(e.integrity.protection_h_m)},
+                    {"protection_v_m", num(e.integrity.protection_v_m)}};
   const EstimateLatency& l = e.latency;
   json lat;
   lat["clock_domains"] = {{"measurement", "GPS ns since 1980-01-06"}, {"service_utc", "UNIX ns, UTC"},

@@ -79,5 +79,59 @@ TEST(GnssIntegrity, AConsiderTermCoversAPersistentReceiverError) {
   }
 }
 
+// A 40 m receiver jump for 5 s in the middle of a clean drive: the fixes around it
+// disagree with the state, the estimates say so (degraded) for EstimateIntegrity::
+// kDegradedHold_s after the last of them and not elsewhere; the protection levels
+// follow the claimed covariance and bound the error of every fused estimate.
+TEST(GnssIntegrity, DegradedWhileFixesDisagreeAndProtectionLevelsBoundTheError) {
+  sim::SimOptions so;
+  so.motion = sim::Motion::kUrbanDrive;
+  so.duration_s = 120.0;
+  so.seed = 5;
+  so.imu_noise = test::simMemsNoise();
+  sim::SimData d = sim::simulate(so);
+  const TimeNs t0 = d.imu.front().t_ns;
+  const TimeNs jump_a = t0 + 60 * kNsPerS, jump_b = t0 + 65 * kNsPerS;
+  for (GnssFix& f : d.gnss) {
+    if (f.t_ns < jump_a || f.t_ns >= jump_b) continue;
+    const Eigen::Vector3d p = d.frame.toEnu(f.lat_deg, f.lon_deg, f.h_m) + Eigen::Vector3d(40.0, 0.0, 0.0);
+    d.frame.toLlh(p, &f.lat_deg, &f.lon_deg, &f.h_m);
+  }
+  EstimatorOptions o;
+  o.imu = d.options.imu_noise;
+  o.l_b_ant_m = d.options.l_b_ant;
+  o.R_v_b = d.R_v_b;
+  o.nhc = false;
+  auto est = Estimator::create(o);
+  ASSERT_TRUE(est.ok());
+  std::size_t g = 0;
+  int degraded_in = 0, degraded_out = 0, checked = 0;
+  const TimeNs hold = secondsToNs(EstimateIntegrity::kDegradedHold_s);
+  for (const ImuSample& s : d.imu) {
+    ASSERT_TRUE(est.value()->addImu(s).ok());
+    for (; g < d.gnss.size() && d.gnss[g].t_ns <= s.t_ns; ++g) {
+      ASSERT_TRUE(est.value()->addGnss(d.gnss[g]).ok());
+      const Estimate e = est.value()->current(d.gnss[g].t_ns);
+      if (!(e.status == EstimateStatus::kFused || e.status == EstimateStatus::kPropagating) || e.t_ns < t0 + 20 * kNsPerS)
+        continue;
+      const bool in = e.t_ns >= jump_a && e.t_ns < jump_b;
+      if (in && e.integrity.degraded) ++degraded_in;
+      if (e.t_ns > jump_b + hold && e.integrity.degraded) ++degraded_out;
+      const Eigen::Matrix3d& P = e.cov_p_m2;
+      EXPECT_GE(e.integrity.protection_v_m, 5.33 * std::sqrt(P(2, 2)) - 1e-9);
+      EXPECT_GE(e.integrity.protection_h_m, 6.0 * std::sqrt(std::max(P(0, 0), P(1, 1))) - 1e-9);
+      const Eigen::Vector3d err = d.frame.toEnu(e.lat_deg, e.lon_deg, e.h_m) - d.truthAt(e.t_ns).p_w_b;
+      if (!in) {
+        EXPECT_LT(err.head<2>().norm(), e.integrity.protection_h_m) << nsToSeconds(e.t_ns - t0);
+        EXPECT_LT(std::abs(err.z()), e.integrity.protection_v_m) << nsToSeconds(e.t_ns - t0);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GE(degraded_in, 4);   // the jumped fixes are disputed as they come
+  EXPECT_EQ(degraded_out, 0);  // and the flag clears once the fixes agree again
+  EXPECT_GT(checked, 80);
+}
+
 }  // namespace
 }  // namespace rtfgo

@@ -73,6 +73,17 @@ struct EstimateLatency {
   double state_cost = 0.0;         // ½Σρ(|r|²) of the factors touching the state (smoothed/final: at its release; current: the newest state), 1
 };
 
+// Integrity of an estimate: whether recent fixes and the state disagree beyond their
+// covariance, and protection levels from the claimed covariance (SBAS-style
+// multipliers K_H = 6.0 on the horizontal error ellipse's semi-major axis,
+// K_V = 5.33 on the vertical sigma).
+struct EstimateIntegrity {
+  bool degraded = false;        // a fix within the last kDegradedHold_s disagreed with the state (chi2 gate)
+  double protection_h_m = 0.0;  // horizontal protection level, m
+  double protection_v_m = 0.0;  // vertical protection level, m
+  static constexpr double kH = 6.0, kV = 5.33, kDegradedHold_s = 10.0;
+};
+
 // A navigation estimate at one time, at the IMU unless stated otherwise.
 struct Estimate {
   TimeNs t_ns = 0;
@@ -89,6 +100,7 @@ struct Estimate {
   Eigen::Matrix3d cov_v_m2ps2 = Eigen::Matrix3d::Zero();     // velocity, (m/s)^2 (w)
   Eigen::Matrix3d cov_theta_rad2 = Eigen::Matrix3d::Zero();  // attitude (right perturbation), rad^2
   EstimateLatency latency;
+  EstimateIntegrity integrity;
 };
 
 }  // namespace rtfgo
