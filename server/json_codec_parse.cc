@@ -8,6 +8,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "server/json_limits.h"
+
 namespace rtfgo::server::json_codec {
 namespace {
 
@@ -190,6 +192,7 @@ bool parseArray(const json& obj, const char* key, const char* field, bool requir
 }
 
 Outcome<json> parseObject(const std::string& body) {
+  if (std::optional<ServiceError> e = checkJsonLimits(body)) return *e;
   json j = json::parse(body, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return bad("", "body is not valid JSON");
   if (!j.is_object()) return bad("", "body must be a JSON object");
@@ -203,6 +206,22 @@ Outcome<IngestBatch> parseBatch(const std::string& body, BatchShape shape) {
     Outcome<json> parsed = parseObject(body);
     if (!parsed.ok()) return parsed.error();
     const json& j = parsed.value();
+    // Every key is one this route reads: a batch key of another route (the
+    // shared Batch schema allows them all) would otherwise be dropped silently.
+    const char* const stream_keys[2] = {shape == BatchShape::kGnss  ? "fixes"
+                                        : shape == BatchShape::kImu ? "samples"
+                                                                    : "imu",
+                                        shape == BatchShape::kMixed ? "gnss" : ""};
+    for (const auto& kv : j.items()) {
+      const std::string& k = kv.key();
+      if (k.empty() || k[0] == '_' || k == "seq" || k == "end_of_stream" || k == stream_keys[0] ||
+          k == stream_keys[1]) {
+        continue;
+      }
+      const bool batch_key = k == "samples" || k == "fixes" || k == "imu" || k == "gnss";
+      return bad(k, batch_key ? "not read by this route (/imu takes samples, /gnss fixes, /measurements imu and gnss)"
+                              : "unknown field");
+    }
     IngestBatch b;
     ServiceError err;
     const auto seq = j.find("seq");
@@ -224,12 +243,6 @@ Outcome<IngestBatch> parseBatch(const std::string& body, BatchShape shape) {
                          parseArray(j, shape == BatchShape::kGnss ? "fixes" : "gnss", "gnss",
                                     shape == BatchShape::kGnss, &b.gnss, &err, parseGnss);
     if (!gnss_ok) return err;
-    for (const auto& kv : j.items()) {
-      static const char* kKnown[] = {"seq", "end_of_stream", "samples", "fixes", "imu", "gnss"};
-      bool known = false;
-      for (const char* k : kKnown) known = known || kv.key() == k;
-      if (!known && (kv.key().empty() || kv.key()[0] != '_')) return bad(kv.key(), "unknown field");
-    }
     return b;
   } catch (const std::exception& e) {  // defensive: nlohmann type errors must not escape
     return bad("", std::string("malformed request: ") + e.what());
