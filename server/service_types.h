@@ -38,22 +38,30 @@ struct ServiceError {
   std::string field;  // offending field path ("imu[3].f_b"), "" if none
 };
 
-// A value or a ServiceError.
+// A value or a ServiceError. value() of an error is a value-initialized T
+// (as rtfgo::Result): a misuse reads a default, never an empty optional.
 template <class T>
 class Outcome {
  public:
-  Outcome(T value) : value_(std::move(value)) {}              // NOLINT: implicit by design
+  Outcome(T value) : value_(std::move(value)), ok_(true) {}   // NOLINT: implicit by design
   Outcome(ServiceError error) : error_(std::move(error)) {}   // NOLINT: implicit by design
-  bool ok() const { return value_.has_value(); }
+  bool ok() const { return ok_; }
   const ServiceError& error() const { return error_; }
-  T& value() & { return *value_; }
-  const T& value() const& { return *value_; }
-  T* operator->() { return &*value_; }
-  const T* operator->() const { return &*value_; }
+  T& value() & {
+    if (!value_) value_.emplace();
+    return *value_;
+  }
+  const T& value() const& {
+    static const T kFallback{};
+    return value_ ? *value_ : kFallback;
+  }
+  T* operator->() { return &value(); }
+  const T* operator->() const { return &value(); }
 
  private:
   std::optional<T> value_;
   ServiceError error_;
+  bool ok_ = false;
 };
 
 inline ServiceError makeError(ErrorKind kind, std::string message, std::string field = "") {

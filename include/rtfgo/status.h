@@ -40,21 +40,33 @@ class Status {
   std::string message_;
 };
 
-// A value or an error Status (a minimal std::expected).
+// A value or an error Status (a minimal std::expected). Reading value() of an
+// error is defined: a value-initialized T (ok() stays false, status() says
+// why), so a caller that forgot to check gets a default, never the storage of
+// an empty optional. Built from an OK Status (no value) it is a kInternal error.
 template <class T>
 class Result {
  public:
   Result(T value) : value_(std::move(value)) {}             // NOLINT: implicit by design
-  Result(Status status) : status_(std::move(status)) {}     // NOLINT: implicit by design
-  bool ok() const { return value_.has_value(); }
+  Result(Status status)                                     // NOLINT: implicit by design
+      : status_(status.ok() ? Status(StatusCode::kInternal, "Result built from an OK status without a value")
+                            : std::move(status)) {}
+  bool ok() const { return status_.ok(); }
   const Status& status() const { return status_; }
-  T& value() & { return *value_; }
-  const T& value() const& { return *value_; }
-  T&& value() && { return std::move(*value_); }
-  T* operator->() { return &*value_; }
-  const T* operator->() const { return &*value_; }
+  T& value() & { return holder(); }
+  const T& value() const& {
+    static const T kFallback{};
+    return value_ ? *value_ : kFallback;
+  }
+  T&& value() && { return std::move(holder()); }
+  T* operator->() { return &holder(); }
+  const T* operator->() const { return &value(); }
 
  private:
+  T& holder() {
+    if (!value_) value_.emplace();
+    return *value_;
+  }
   std::optional<T> value_;
   Status status_;
 };
