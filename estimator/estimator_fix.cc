@@ -55,7 +55,12 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
     // fix sees the antenna of the lever arm in use, t_d later (antennaAtFix).
     r->x0.p_w_b += m.z_w - antennaAtFix(r->x0, m.w_b_radps);
     const auto t0 = std::chrono::steady_clock::now();
-    smoother->initialize(r->x0, r->P0, true, m);
+    if (!smoother->initialize(r->x0, r->P0, true, m)) {
+      summary.status = EstimateStatus::kInitializing;
+      summary.rejection_reason = "initial covariance not positive definite";
+      out->push_back(summary);
+      return m;
+    }
     fixes_since_start = 1;
     last_accepted_fix_t_ns = fix.t_ns;
     newest_node_fused = true;
@@ -172,7 +177,10 @@ void Estimator::Impl::reanchor(const GnssFix& fix, const GnssMeasurement& m, con
   P0.block<3, 3>(kIdxV, kIdxV).diagonal().setConstant(sv * sv);
   P0.block<6, 6>(kIdxBa, kIdxBa) = P.block<6, 6>(kIdxBa, kIdxBa);
   releaseWindow();
-  smoother->initialize(x, P0, true, m);
+  if (!smoother->initialize(x, P0, true, m)) {
+    reset("re-anchor covariance not positive definite (" + why + ")", summary);
+    return;
+  }
   fixes_since_start = 1;
   consecutive_high_nis = 0;
   ++counters.resets;

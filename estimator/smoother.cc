@@ -109,9 +109,11 @@ void FixedLagSmoother::addFactor(ceres::CostFunction* cost, ceres::LossFunction*
   factors_.push_back(std::move(rec));
 }
 
-void FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool is_gnss_epoch,
+bool FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool is_gnss_epoch,
                                   const std::optional<GnssMeasurement>& gnss) {
   clear();
+  const Eigen::LLT<Eigen::MatrixXd> llt(symmetrize(P0));
+  if (!P0.allFinite() || llt.info() != Eigen::Success) return false;
   auto node = std::make_unique<Node>();
   node->id = next_id_++;
   node->t_ns = x0.t_ns;
@@ -149,7 +151,6 @@ void FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool 
               nullptr, {{time_offset_.get(), BlockKind::kTimeOffset}});
   }
   // Prior: r = L⁻¹ (x ⊟ x0) with P0 = L Lᵀ, so rᵀr = δxᵀ P0⁻¹ δx.
-  const Eigen::LLT<Eigen::MatrixXd> llt(n->P);
   Eigen::MatrixXd J = llt.matrixL().solve(Eigen::MatrixXd::Identity(15, 15));
   addFactor(new LinearPriorFactor({BlockKind::kPose, BlockKind::kSpeedBias}, {poseVector(n->pose), sbVector(n->sb)},
                                   J, Eigen::VectorXd::Zero(15)),
@@ -159,6 +160,7 @@ void FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool 
   UpdateSummary dummy;
   solve(&dummy);
   releaseSmoothed();
+  return true;
 }
 
 void FixedLagSmoother::predict(const std::shared_ptr<const Preintegration>& pre, NavState* x, Matrix15d* P) const {

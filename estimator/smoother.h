@@ -75,7 +75,9 @@ class FixedLagSmoother {
 
   bool initialized() const { return !nodes_.empty(); }
   // Starts the graph with one node and a Gaussian prior (covariance P0, order [p θ v ba bg]).
-  void initialize(const NavState& x0, const Matrix15d& P0, bool is_gnss_epoch,
+  // false (and nothing started) if P0 has no Cholesky factor (not positive definite or
+  // not finite): its prior would be NaN.
+  bool initialize(const NavState& x0, const Matrix15d& P0, bool is_gnss_epoch,
                   const std::optional<GnssMeasurement>& gnss);
   // Drops everything (after a reset). Final states already released are kept by the caller.
   void clear();

@@ -124,7 +124,10 @@ void FixedLagSmoother::marginalizeOldest(UpdateSummary* summary) {
   } else {
     // Marginalization failed (non-finite linearization): fall back to the filter
     // covariance of the next node as its prior, so no information is invented.
+    // A covariance without a Cholesky factor gives no prior at all: one of
+    // NaNs would poison every later solve.
     const Eigen::LLT<Eigen::MatrixXd> llt(next->P);
+    if (!next->P.allFinite() || llt.info() != Eigen::Success) return;
     Eigen::MatrixXd J = llt.matrixL().solve(Eigen::MatrixXd::Identity(15, 15));
     addFactor(new LinearPriorFactor({BlockKind::kPose, BlockKind::kSpeedBias},
                                     {poseVector(next->pose), sbVector(next->sb)}, J, Eigen::VectorXd::Zero(15)),
