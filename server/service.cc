@@ -145,8 +145,16 @@ Outcome<R> Service::runOn(const std::shared_ptr<Slot>& slot, std::function<Outco
                           TaskCost cost) {
   auto promise = std::make_shared<std::promise<Outcome<R>>>();
   std::future<Outcome<R>> fut = promise->get_future();
-  const bool queued = pool_.submit(
-      slot->shard, slot.get(), [slot, fn, promise] { promise->set_value(fn(*slot->session)); }, cost, force);
+  // A throwing operation (a bug, or out of memory) answers 500 instead of
+  // leaving the caller waiting for a promise nobody sets.
+  auto task = [slot, fn, promise] {
+    try {
+      promise->set_value(fn(*slot->session));
+    } catch (...) {
+      promise->set_value(makeError(ErrorKind::kInternal, "internal error in a session operation"));
+    }
+  };
+  const bool queued = pool_.submit(slot->shard, slot.get(), std::move(task), cost, force);
   if (!queued) return makeError(ErrorKind::kUnavailable, "worker queue full or server stopping");
   return fut.get();
 }
@@ -193,18 +201,27 @@ std::vector<SessionInfo> Service::listSessions() {
 }
 
 Outcome<SessionInfo> Service::deleteSession(const std::string& vehicle_id) {
-  std::shared_ptr<Slot> slot = sessions_.remove(vehicle_id);
-  if (!slot) return makeError(ErrorKind::kNotFound, "no session '" + vehicle_id + "'", "vehicle_id");
+  ServiceError err;
+  std::shared_ptr<Slot> slot = lookup(vehicle_id, false, &err);
+  if (!slot) return err;
+  // The session leaves the map only once its finish task has run: a delete the
+  // worker queue cannot take (503) leaves it in place, unfinished, to be
+  // deleted again. Batches queued behind the finish answer 404 (closed).
   Outcome<SessionInfo> r = runOn<SessionInfo>(
       slot,
-      [](Session& s) -> Outcome<SessionInfo> {
+      [slot](Session& s) -> Outcome<SessionInfo> {
+        if (slot->closed.load()) return makeError(ErrorKind::kNotFound, "session was closed", "vehicle_id");
         s.finish(utcNowNs());
+        slot->closed.store(true);
         return s.info();
       },
-      /*force=*/true, TaskCost::kExpensive);
-  pool_.releaseShard(slot->shard);
-  metrics_.sessions_deleted.fetch_add(1);
-  log(LogLevel::kInfo, "session_deleted", vehicle_id);
+      /*force=*/false, TaskCost::kExpensive);
+  if (!r.ok()) return r;
+  if (sessions_.removeIf(vehicle_id, slot)) {
+    pool_.releaseShard(slot->shard);
+    metrics_.sessions_deleted.fetch_add(1);
+    log(LogLevel::kInfo, "session_deleted", vehicle_id);
+  }
   return r;
 }
 

@@ -122,11 +122,12 @@ void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, Inges
   slot->last_activity_mono_ns = monoNowNs();
   batch.digest = digestOf(batch);
   auto shared_batch = std::make_shared<IngestBatch>(std::move(batch));
-  auto task = [this, slot, shared_batch, done, n] {
+  auto apply = [this, slot, shared_batch, done, n](bool* answered) {
     const std::int64_t start = monoNowNs();
     slot->queued_samples.fetch_sub(n);
     if (slot->closed && slot->session->finished()) {  // queued behind a delete / idle close
       metrics_.countError(ErrorKind::kNotFound);
+      *answered = true;
       done(Outcome<IngestAck>(makeError(ErrorKind::kNotFound, "session was closed", "vehicle_id")));
       return;
     }
@@ -156,7 +157,21 @@ void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, Inges
             {{"seq", ack->seq}, {"count", ack->rejected.size()}, {"first_reason", ack->rejected.front().reason}});
       }
     }
+    *answered = true;
     done(ack);
+  };
+  // A throwing ingest (a bug, or out of memory) is answered 500; the caller
+  // would otherwise wait for an answer that never comes.
+  auto task = [this, apply, done] {
+    bool answered = false;
+    try {
+      apply(&answered);
+    } catch (...) {
+      if (!answered) {
+        metrics_.countError(ErrorKind::kInternal);
+        done(Outcome<IngestAck>(makeError(ErrorKind::kInternal, "internal error while ingesting")));
+      }
+    }
   };
   // A batch that will run the smoother (it carries a fix, ends the stream, or
   // the session holds fixes its IMU may release) is expensive; the rest is

@@ -31,6 +31,15 @@ std::shared_ptr<Slot> SessionManager::remove(const std::string& vehicle_id) {
   return slot;
 }
 
+bool SessionManager::removeIf(const std::string& vehicle_id, const std::shared_ptr<Slot>& slot) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto it = slots_.find(vehicle_id);
+  if (it == slots_.end() || it->second != slot) return false;
+  slot->closed = true;
+  slots_.erase(it);
+  return true;
+}
+
 std::vector<std::string> SessionManager::ids() const {
   std::lock_guard<std::mutex> lock(mu_);
   std::vector<std::string> out;

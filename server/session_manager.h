@@ -34,6 +34,9 @@ class SessionManager {
   std::shared_ptr<Slot> find(const std::string& vehicle_id) const;
   // Removes and returns the slot (nullptr if unknown); marks it closed.
   std::shared_ptr<Slot> remove(const std::string& vehicle_id);
+  // Removes vehicle_id only if it is still `slot` (marks it closed); false if
+  // another removal came first.
+  bool removeIf(const std::string& vehicle_id, const std::shared_ptr<Slot>& slot);
   std::vector<std::string> ids() const;
   // Sessions whose last activity is older than their idle timeout.
   std::vector<std::string> idle(std::int64_t now_mono_ns) const;

@@ -4,6 +4,18 @@
 
 namespace rtfgo::server {
 
+// Runs a task; an exception escaping it is counted and dropped. Escaping a
+// worker thread it would terminate the process; escaping runInline it would
+// leave the session marked running (wedged, and stop() waiting for it).
+// Tasks that answer a caller catch their own errors first (service.cc).
+void WorkerPool::runGuarded(const Task& task) {
+  try {
+    task();
+  } catch (...) {
+    tasks_failed_.fetch_add(1);
+  }
+}
+
 WorkerPool::WorkerPool(int workers, std::size_t max_queued) : max_queued_(max_queued) {
   assert(workers >= 1 && max_queued >= 1);
   for (int i = 0; i < workers; ++i) shards_.push_back(std::make_unique<Shard>());
@@ -37,7 +49,7 @@ bool WorkerPool::runInline(int shard, const void* key, const Task& task) {
     s.keys[key].running = true;
     ++s.inline_running;
   }
-  task();
+  runGuarded(task);
   {
     std::lock_guard<std::mutex> lock(s.mu);
     auto it = s.keys.find(key);
@@ -103,7 +115,7 @@ void WorkerPool::run(Shard* s) {
       q.running = true;
       --s->queued;
     }
-    task();
+    runGuarded(task);
     {
       std::lock_guard<std::mutex> lock(s->mu);
       auto it = s->keys.find(key);

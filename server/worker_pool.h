@@ -11,6 +11,8 @@
 // every other vehicle's solve queued before it. Per-session order is never
 // changed: a cheap task behind its own session's expensive one waits for it.
 // Submitting to a full shard (max_queued tasks not yet started) fails (-> 503).
+// A task that throws is counted (tasksFailed()) and dropped; the worker and
+// the task's session carry on.
 //
 // runInline() lets a caller that would only wait for the result (an HTTP
 // request thread) run a cheap task itself when its session has nothing queued
@@ -19,7 +21,9 @@
 // the shard's mutex, which also orders its memory with the worker's).
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
+#include <cstdint>
 #include <cstddef>
 #include <deque>
 #include <functional>
@@ -55,6 +59,7 @@ class WorkerPool {
   int size() const { return static_cast<int>(shards_.size()); }
   std::size_t queued(int shard) const;  // tasks not yet started
   std::size_t queuedTotal() const;
+  std::uint64_t tasksFailed() const { return tasks_failed_.load(); }  // tasks that threw
   // Stops accepting, runs what is queued, joins. Idempotent.
   void stop();
 
@@ -79,11 +84,13 @@ class WorkerPool {
     std::size_t sessions = 0;  // guarded by assign_mu_
   };
   void run(Shard* shard);
+  void runGuarded(const Task& task);
 
   std::vector<std::unique_ptr<Shard>> shards_;
   std::size_t max_queued_;
   std::mutex assign_mu_;
   bool stopped_ = false;  // guarded by assign_mu_
+  std::atomic<std::uint64_t> tasks_failed_{0};
 };
 
 }  // namespace rtfgo::server
