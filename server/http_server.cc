@@ -12,6 +12,7 @@
 #include <limits>
 
 #include "server/clock.h"
+#include "server/http_request_checks.h"
 #include "server/json_codec.h"
 
 namespace rtfgo::server {
@@ -24,21 +25,12 @@ void sendError(httplib::Response& res, const ServiceError& e) {
   res.set_content(json_codec::errorJson(e), kJson);
 }
 
-// Parses a query time in GPS seconds ("t", "from", "to").
+// Parses a query time in GPS seconds ("t", "from", "to"), strictly decimal.
 bool queryTime(const httplib::Request& req, const char* key, std::optional<TimeNs>* out, ServiceError* err) {
   if (!req.has_param(key)) return true;
-  const std::string v = req.get_param_value(key);
-  char* end = nullptr;
-  const double t_s = std::strtod(v.c_str(), &end);
-  if (v.empty() || end == nullptr || *end != '\0') {
-    *err = makeError(ErrorKind::kBadRequest, "must be GPS seconds (a number)", key);
-    return false;
-  }
-  if (!std::isfinite(t_s) || std::abs(t_s) > 9.2e9) {
-    *err = makeError(ErrorKind::kInvalidValue, "out of range", key);
-    return false;
-  }
-  *out = secondsToNs(t_s);
+  TimeNs t_ns = 0;
+  if (!http_checks::parseQueryTime(req.get_param_value(key), key, &t_ns, err)) return false;
+  *out = t_ns;
   return true;
 }
 

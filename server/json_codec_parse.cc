@@ -100,8 +100,8 @@ bool getTime(const json& obj, const std::string& at, TimeNs* t_ns, ServiceError*
     return false;
   }
   if (!getNumber(obj, "t_s", at, &t_s, err)) return false;
-  if (std::abs(t_s) > 9.2e9) {
-    *err = invalid(at + "t_s", "out of range");
+  if (!(t_s > 0.0) || t_s > 9.2e9) {
+    *err = invalid(at + "t_s", "out of range (GPS seconds, > 0)");
     return false;
   }
   *t_ns = secondsToNs(t_s);

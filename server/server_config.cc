@@ -48,6 +48,8 @@ std::vector<Field> fields(ServerConfig& c) {
           {"idle_timeout_s", &c.idle_timeout_s},
           {"create_on_first_data", &c.create_on_first_data},
           {"idempotency_window", &c.idempotency_window},
+          {"max_seq_jump", &c.max_seq_jump},
+          {"max_time_jump_s", &c.max_time_jump_s},
           {"estimator_config", &c.estimator_config},
           {"log_level", &c.log_level}};
 }
@@ -105,6 +107,8 @@ Status ServerConfig::validate() const {
   if (!(late_tolerance_s >= 0.0 && late_tolerance_s <= 10.0)) return bad("late_tolerance_s must be in [0, 10] s");
   if (!(idle_timeout_s > 0.0)) return bad("idle_timeout_s must be > 0 s");
   if (idempotency_window < 1) return bad("idempotency_window must be >= 1");
+  if (max_seq_jump < 1) return bad("max_seq_jump must be >= 1");
+  if (!(max_time_jump_s > 0.0 && max_time_jump_s <= 86400.0)) return bad("max_time_jump_s must be in (0, 86400] s");
   if (log_level != "debug" && log_level != "info" && log_level != "warn" && log_level != "error") {
     return bad("log_level must be debug|info|warn|error");
   }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "rtfgo/options.h"
@@ -48,6 +49,13 @@ struct ServerConfig {
   double idle_timeout_s = 300.0;           // session closed after this long without requests, s
   bool create_on_first_data = false;       // data for an unknown vehicle creates its session
   std::size_t idempotency_window = 256;    // acknowledged sequence numbers remembered per session
+  // Largest step of a batch's seq past the session's highest (409 beyond, the
+  // session unchanged). In force: min(max_seq_jump, idempotency_window), so the
+  // seqs an accepted jump skips stay acceptable as late batches.
+  std::size_t max_seq_jump = 256;
+  // Largest step of a sample's time past the session's newest sample (422
+  // beyond, nothing applied), s.
+  double max_time_jump_s = 600.0;
 
   // --- estimator defaults of every session (overridable per session) ---
   std::string estimator_config;            // path of an estimator JSON (applied before "estimator")

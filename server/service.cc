@@ -4,6 +4,7 @@
 // validation, retry digest, queueing) is service_ingest.cc.
 #include "server/service.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <future>
@@ -113,6 +114,8 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   settings.max_trajectory_points = config_.max_trajectory_points;
   settings.budget = trajectory_budget_;
   settings.idempotency_window = config_.idempotency_window;
+  settings.max_seq_jump = std::min<std::uint64_t>(config_.max_seq_jump, config_.idempotency_window);
+  settings.max_time_jump_s = config_.max_time_jump_s;
   if (!(settings.late_tolerance_s >= 0.0 && settings.late_tolerance_s <= 10.0)) {
     return makeError(ErrorKind::kInvalidValue, "late_tolerance_s must be in [0, 10] s", "late_tolerance_s");
   }

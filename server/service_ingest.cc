@@ -51,6 +51,21 @@ std::uint64_t digestOf(const IngestBatch& b) {
   return f.h;
 }
 
+// The estimator's own plausibility limits (estimator/sample_checks.cc): a
+// sample it would refuse is refused at ingest, in the batch's own answer,
+// rather than accepted into the reorder window and rejected a batch later.
+constexpr double kMaxSpecificForce_mps2 = 1000.0;
+constexpr double kMaxRate_radps = 100.0;
+// GPS time 0 is 1980-01-06; 4e18 ns is in the year 2106. Outside: not a time.
+constexpr TimeNs kMaxGpsTimeNs = 4000000000000000000LL;
+
+std::optional<ServiceError> badTime(TimeNs t_ns, const std::string& at) {
+  if (t_ns <= 0 || t_ns > kMaxGpsTimeNs) {
+    return makeError(ErrorKind::kInvalidValue, "time not in (0, 4e18] GPS ns (1980-2106)", at + ".t_ns");
+  }
+  return std::nullopt;
+}
+
 bool spd(const Eigen::Matrix3d& c) {
   if (!c.allFinite() || c.diagonal().minCoeff() <= 0.0) return false;
   if ((c - c.transpose()).norm() > 1e-9 * std::max(1.0, c.norm())) return false;
@@ -69,6 +84,15 @@ std::optional<ServiceError> Service::validateBatch(const IngestBatch& b) const {
     const std::string at = "imu[" + std::to_string(i) + "]";
     if (!b.imu[i].f_b.allFinite()) return makeError(ErrorKind::kInvalidValue, "non-finite value", at + ".f_b");
     if (!b.imu[i].w_b.allFinite()) return makeError(ErrorKind::kInvalidValue, "non-finite value", at + ".w_b");
+    if (b.imu[i].f_b.norm() > kMaxSpecificForce_mps2) {
+      return makeError(ErrorKind::kInvalidValue, "specific force beyond the physical range (|f| > 1000 m/s^2)",
+                       at + ".f_b");
+    }
+    if (b.imu[i].w_b.norm() > kMaxRate_radps) {
+      return makeError(ErrorKind::kInvalidValue, "angular rate beyond the physical range (|w| > 100 rad/s)",
+                       at + ".w_b");
+    }
+    if (std::optional<ServiceError> e = badTime(b.imu[i].t_ns, at)) return e;
     if (i > 0 && b.imu[i].t_ns <= b.imu[i - 1].t_ns) {
       return makeError(ErrorKind::kInvalidValue, "time going backwards (or repeated) inside the batch", at + ".t_ns");
     }
@@ -76,6 +100,7 @@ std::optional<ServiceError> Service::validateBatch(const IngestBatch& b) const {
   for (std::size_t i = 0; i < b.gnss.size(); ++i) {
     const GnssFix& g = b.gnss[i];
     const std::string at = "gnss[" + std::to_string(i) + "]";
+    if (std::optional<ServiceError> e = badTime(g.t_ns, at)) return e;
     if (!std::isfinite(g.lat_deg) || std::abs(g.lat_deg) > 90.0) {
       return makeError(ErrorKind::kInvalidValue, "latitude not in [-90, 90] deg", at + ".lat_deg");
     }

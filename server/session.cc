@@ -1,5 +1,6 @@
 #include "server/session.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <sstream>
@@ -40,6 +41,51 @@ std::string lateReason(TimeNs t_ns, TimeNs horizon_ns, double tol_s) {
 }
 }  // namespace
 
+std::optional<ServiceError> Session::checkSeqAndTimes(const IngestBatch& batch) const {
+  const std::uint64_t window = settings_.idempotency_window;
+  // A lower, unseen seq is a late batch (merged if its data is within the
+  // tolerance); one older than the idempotency window cannot be checked: 409.
+  // (Differences only, never sums: seqs go up to 2^64-1.)
+  if (last_seq_ >= window && batch.seq <= last_seq_ - window) {
+    return makeError(ErrorKind::kConflict,
+                     "sequence number " + std::to_string(batch.seq) + " is older than the idempotency window (" +
+                         std::to_string(window) + " behind " + std::to_string(last_seq_) + ")",
+                     "seq");
+  }
+  // A seq far ahead is refused, not applied: applied, it would make every
+  // normal seq after it "older than the idempotency window" for good.
+  if (batch.seq > last_seq_ && batch.seq - last_seq_ > settings_.max_seq_jump) {
+    return makeError(ErrorKind::kConflict,
+                     "sequence number " + std::to_string(batch.seq) + " jumps more than max_seq_jump (" +
+                         std::to_string(settings_.max_seq_jump) + ") past the highest one (" +
+                         std::to_string(last_seq_) + ")",
+                     "seq");
+  }
+  // Samples far ahead of the session's newest (or, first, of the batch's
+  // earliest) would hold the reorder window's horizon there: refused.
+  TimeNs ref_ns = std::max(newest_imu_ns_, newest_gnss_ns_);
+  if (ref_ns == std::numeric_limits<TimeNs>::min()) {
+    ref_ns = std::numeric_limits<TimeNs>::max();
+    for (const ImuSample& s : batch.imu) ref_ns = std::min(ref_ns, s.t_ns);
+    for (const GnssFix& f : batch.gnss) ref_ns = std::min(ref_ns, f.t_ns);
+  }
+  const TimeNs max_jump_ns = secondsToNs(settings_.max_time_jump_s);
+  auto tooFar = [&](TimeNs t_ns, const char* stream, std::size_t i) -> std::optional<ServiceError> {
+    if (t_ns <= ref_ns || t_ns - ref_ns <= max_jump_ns) return std::nullopt;  // both in (0, 4e18]: no overflow
+    std::ostringstream ss;
+    ss << "time " << nsToSeconds(t_ns - ref_ns) << " s after the session's newest sample (max_time_jump_s "
+       << settings_.max_time_jump_s << ")";
+    return makeError(ErrorKind::kInvalidValue, ss.str(), std::string(stream) + "[" + std::to_string(i) + "].t_ns");
+  };
+  for (std::size_t i = 0; i < batch.imu.size(); ++i) {
+    if (std::optional<ServiceError> e = tooFar(batch.imu[i].t_ns, "imu", i)) return e;
+  }
+  for (std::size_t i = 0; i < batch.gnss.size(); ++i) {
+    if (std::optional<ServiceError> e = tooFar(batch.gnss[i].t_ns, "gnss", i)) return e;
+  }
+  return std::nullopt;
+}
+
 Outcome<IngestAck> Session::ingest(const IngestBatch& batch, std::int64_t start_mono_ns,
                                    std::vector<std::pair<double, double>>* updates) {
   last_activity_utc_ns_ = utcNowNs();
@@ -53,15 +99,7 @@ Outcome<IngestAck> Session::ingest(const IngestBatch& batch, std::int64_t start_
     dup.duplicate = true;
     return dup;
   }
-  // A lower, unseen seq is a late batch (merged if its data is within the
-  // tolerance); one older than the idempotency window cannot be checked: 409.
-  if (batch.seq + settings_.idempotency_window <= last_seq_) {
-    return makeError(ErrorKind::kConflict,
-                     "sequence number " + std::to_string(batch.seq) + " is older than the idempotency window (" +
-                         std::to_string(settings_.idempotency_window) + " behind " + std::to_string(last_seq_) +
-                         ")",
-                     "seq");
-  }
+  if (std::optional<ServiceError> e = checkSeqAndTimes(batch)) return *e;
   if (finished_) return makeError(ErrorKind::kConflict, "session has finished (end_of_stream)", "");
 
   IngestAck ack;
@@ -194,7 +232,8 @@ void Session::remember(const IngestAck& ack, std::uint64_t digest) {
   IngestAck stored = ack;
   stored.smoothed.clear();  // estimates are in the trajectory; keep the cache small
   acks_.emplace(ack.seq, std::make_pair(digest, std::move(stored)));
-  while (!acks_.empty() && acks_.begin()->first + settings_.idempotency_window <= last_seq_) {
+  while (!acks_.empty() && last_seq_ >= settings_.idempotency_window &&
+         acks_.begin()->first <= last_seq_ - settings_.idempotency_window) {
     acks_.erase(acks_.begin());
   }
 }

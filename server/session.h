@@ -28,6 +28,8 @@ struct SessionSettings {
   double idle_timeout_s = 300.0;          // s
   std::size_t max_trajectory_points = 36000;
   std::size_t idempotency_window = 256;
+  std::uint64_t max_seq_jump = 256;       // largest seq step past the highest seq (409 beyond)
+  double max_time_jump_s = 600.0;         // largest step of a sample past the session's newest, s (422 beyond)
   std::shared_ptr<TrajectoryBudget> budget;  // server-wide cap on stored estimates (none: per-session cap only)
 };
 
@@ -41,8 +43,10 @@ class Session {
 
   // Applies a validated batch (service_ingest.cc validates shape and values). Retries
   // (same seq, same digest) return the stored ack marked duplicate; a reused seq
-  // with other content, or one idempotency_window or more behind the highest
-  // seq seen, is a 409. Gaps and lower unseen seqs (late batches) are applied.
+  // with other content, one idempotency_window or more behind the highest seq
+  // seen, or more than max_seq_jump past it, is a 409; a sample more than
+  // max_time_jump_s after the session's newest is a 422 - each refused before
+  // anything is applied. Gaps and lower unseen seqs (late batches) are applied.
   // start_mono_ns: when the worker began; updates gets each smoother update's
   // (solve time, total time), s.
   Outcome<IngestAck> ingest(const IngestBatch& batch, std::int64_t start_mono_ns,
@@ -74,6 +78,7 @@ class Session {
   void release(bool flush_all, std::vector<Rejection>* rejected, std::vector<std::pair<double, double>>* updates);
   void record(const ServiceTimes& times, IngestAck* ack);
   void remember(const IngestAck& ack, std::uint64_t digest);
+  std::optional<ServiceError> checkSeqAndTimes(const IngestBatch& batch) const;
 
   std::string vehicle_id_;
   std::unique_ptr<Estimator> est_;

@@ -154,15 +154,15 @@ TEST(ServerContract, ResponsesMatchOpenApi) {
     c.expect("post", "/v1/sessions/k1/measurements", h.Post("/v1/sessions/k1/measurements", body, js), 200);
   }
   IngestBatch imu = testing::makeBatches(d, 10).back();
-  imu.seq = 10000;
+  imu.seq = 300;  // a jump within max_seq_jump: seq 1 is then older than the window
   imu.gnss.clear();
   c.expect("post", "/v1/sessions/k1/imu",
            h.Post("/v1/sessions/k1/imu", json_codec::batchJson(imu, json_codec::BatchShape::kImu), js), 200);
-  c.expect("post", "/v1/sessions/k1/gnss", h.Post("/v1/sessions/k1/gnss", R"({"seq": 10001, "fixes": []})", js), 200);
+  c.expect("post", "/v1/sessions/k1/gnss", h.Post("/v1/sessions/k1/gnss", R"({"seq": 301, "fixes": []})", js), 200);
   c.expect("post", "/v1/sessions/k1/imu", h.Post("/v1/sessions/k1/imu", R"({"seq": 1, "samples": []})", js), 409);
   c.expect("post", "/v1/sessions/k1/imu", h.Post("/v1/sessions/k1/imu", R"({"seq": "1", "samples": []})", js), 400);
   c.expect("post", "/v1/sessions/k1/imu",
-           h.Post("/v1/sessions/k1/imu", R"({"seq": 10002, "samples": [{"t_ns": 1, "f_b": ["inf", 0, 0], "w_b": [0, 0, 0]}]})", js),
+           h.Post("/v1/sessions/k1/imu", R"({"seq": 302, "samples": [{"t_ns": 1, "f_b": ["inf", 0, 0], "w_b": [0, 0, 0]}]})", js),
            422);
   c.expect("post", "/v1/sessions/k1/measurements",
            h.Post("/v1/sessions/k1/measurements",

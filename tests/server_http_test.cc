@@ -351,7 +351,7 @@ TEST(ServerHttp, StreamsMatchInProcessEstimatorAndStayIndependent) {
         }
       }
       IngestBatch end;
-      end.seq = 100000;
+      end.seq = (k == 0 ? seq : batches.size()) + 1;  // the next seq (a jump is bounded by max_seq_jump)
       end.end_of_stream = true;
       auto r = c.Post(base + "/measurements", batchJson(end, BatchShape::kMixed), "application/json");
       if (!r || r->status != 200 || body(r)["finished"] != true) ++errors;

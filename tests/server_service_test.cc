@@ -128,15 +128,19 @@ TEST(ServerService, RetryIsAcknowledgedNotAppliedTwice) {
   ASSERT_FALSE(c.ok());
   EXPECT_EQ(httpStatus(c.error().kind), 409);
   EXPECT_EQ(c.error().field, "seq");
-  // Gaps are allowed; a seq older than the idempotency window (4 here) is a conflict.
-  IngestBatch b6 = batches[1];
-  b6.seq = 6;
-  ASSERT_TRUE(svc.ingest("v", b6).ok());
+  // Gaps up to the idempotency window (4 here) are allowed; a seq older than
+  // the window is a conflict.
+  IngestBatch b5 = batches[1];
+  b5.seq = 5;
+  ASSERT_TRUE(svc.ingest("v", b5).ok());
+  IngestBatch b9 = batches[3];
+  b9.seq = 9;
+  ASSERT_TRUE(svc.ingest("v", b9).ok());
   IngestBatch b2 = batches[2];
   b2.seq = 2;
   EXPECT_EQ(httpStatus(svc.ingest("v", b2).error().kind), 409);
-  EXPECT_EQ(svc.getSession("v")->imu_accepted, 20u);
-  EXPECT_TRUE(svc.ingest("v", b6)->duplicate);
+  EXPECT_EQ(svc.getSession("v")->imu_accepted, 30u);
+  EXPECT_TRUE(svc.ingest("v", b9)->duplicate);
 }
 
 // The server-wide budget of stored estimates: three vehicles under a budget of 60
