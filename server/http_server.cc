@@ -8,9 +8,11 @@
 
 #include <sys/socket.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "server/auth.h"
 #include "server/clock.h"
 #include "server/http_request_checks.h"
 #include "server/json_codec.h"
@@ -25,6 +27,13 @@ void sendError(httplib::Response& res, const ServiceError& e) {
   res.set_content(json_codec::errorJson(e), kJson);
 }
 
+// Counts the error in rtfgo_errors_total and answers it. (Ingest errors of the
+// service are counted by the service, for DDS as well: those use sendError.)
+void fail(Service* svc, httplib::Response& res, const ServiceError& e) {
+  svc->metrics().countError(e.kind);
+  sendError(res, e);
+}
+
 // Parses a query time in GPS seconds ("t", "from", "to"), strictly decimal.
 bool queryTime(const httplib::Request& req, const char* key, std::optional<TimeNs>* out, ServiceError* err) {
   if (!req.has_param(key)) return true;
@@ -33,6 +42,17 @@ bool queryTime(const httplib::Request& req, const char* key, std::optional<TimeN
   *out = t_ns;
   return true;
 }
+
+// A JSON route's body must be declared JSON (or not declared at all).
+bool jsonBody(Service* svc, const httplib::Request& req, httplib::Response& res) {
+  const std::string type = req.get_header_value("Content-Type");
+  if (http_checks::isJsonContentType(type)) return true;
+  fail(svc, res, makeError(ErrorKind::kUnsupportedMediaType,
+                           "Content-Type '" + type + "' is not JSON (send application/json)", "Content-Type"));
+  return false;
+}
+
+bool hasBodyMethod(const std::string& method) { return method == "POST" || method == "PUT" || method == "PATCH"; }
 
 }  // namespace
 
@@ -94,33 +114,45 @@ void HttpServer::routes() {
   const std::string token = svc->config().auth_token;
 
   http_->set_pre_routing_handler([svc, token](const httplib::Request& req, httplib::Response& res) {
+    // httplib reads a body without a length until the peer closes or the read
+    // timeout passes (5 s of a thread): refuse it before reading. The unread
+    // body would be taken as the next request: close the connection.
+    if (hasBodyMethod(req.method) && !req.has_header("Content-Length") &&
+        req.get_header_value("Transfer-Encoding").find("chunked") == std::string::npos) {
+      res.set_header("Connection", "close");
+      fail(svc, res, makeError(ErrorKind::kLengthRequired, "a body needs Content-Length (or chunked encoding)",
+                               "Content-Length"));
+      return httplib::Server::HandlerResponse::Handled;
+    }
     if (token.empty() || req.path == "/healthz" || req.path == "/readyz") {
       return httplib::Server::HandlerResponse::Unhandled;
     }
-    if (req.get_header_value("Authorization") != "Bearer " + token) {
+    if (!bearerTokenMatches(req.get_header_value("Authorization"), token)) {
       res.set_header("WWW-Authenticate", "Bearer");
-      svc->metrics().countError(ErrorKind::kUnauthorized);
-      sendError(res, makeError(ErrorKind::kUnauthorized, "missing or wrong bearer token", "Authorization"));
+      fail(svc, res, makeError(ErrorKind::kUnauthorized, "missing or wrong bearer token", "Authorization"));
       return httplib::Server::HandlerResponse::Handled;
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
-  // httplib's own errors (no route 404, body too large 413, bad request 400) -> JSON body.
-  http_->set_error_handler(httplib::Server::HandlerWithResponse([](const httplib::Request&, httplib::Response& res) {
-    if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    ErrorKind k = ErrorKind::kBadRequest;
-    if (res.status == 404) k = ErrorKind::kNotFound;
-    if (res.status == 413) k = ErrorKind::kPayloadTooLarge;
-    if (res.status == 405) k = ErrorKind::kNotFound;
-    if (res.status >= 500) k = ErrorKind::kInternal;
-    ServiceError e = makeError(k, res.status == 404 ? "no such route" : "request rejected by the HTTP layer");
-    const int status = res.status;
-    res.set_content(json_codec::errorJson(e), kJson);
-    res.status = status;
-    return httplib::Server::HandlerResponse::Handled;
-  }));
-  http_->set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
-    sendError(res, makeError(ErrorKind::kInternal, "internal error"));
+  // httplib's own errors (no route 404, body too large 413, bad request 400)
+  // -> JSON body, counted. Answers of the handlers have their body already.
+  http_->set_error_handler(
+      httplib::Server::HandlerWithResponse([svc](const httplib::Request&, httplib::Response& res) {
+        if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        ErrorKind k = ErrorKind::kBadRequest;
+        if (res.status == 404) k = ErrorKind::kNotFound;
+        if (res.status == 405) k = ErrorKind::kMethodNotAllowed;
+        if (res.status == 413) k = ErrorKind::kPayloadTooLarge;
+        if (res.status >= 500) k = ErrorKind::kInternal;
+        svc->metrics().countError(k);
+        ServiceError e = makeError(k, res.status == 404 ? "no such route" : "request rejected by the HTTP layer");
+        const int status = res.status;
+        res.set_content(json_codec::errorJson(e), kJson);
+        res.status = status;
+        return httplib::Server::HandlerResponse::Handled;
+      }));
+  http_->set_exception_handler([svc](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+    fail(svc, res, makeError(ErrorKind::kInternal, "internal error"));
   });
 
   http_->Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
@@ -136,10 +168,11 @@ void HttpServer::routes() {
   });
 
   http_->Post("/v1/sessions", [svc](const httplib::Request& req, httplib::Response& res) {
+    if (!jsonBody(svc, req, res)) return;
     Outcome<SessionSpec> spec = json_codec::parseSessionSpec(req.body);
-    if (!spec.ok()) return sendError(res, spec.error());
+    if (!spec.ok()) return fail(svc, res, spec.error());
     Outcome<SessionInfo> s = svc->createSession(spec.value());
-    if (!s.ok()) return sendError(res, s.error());
+    if (!s.ok()) return fail(svc, res, s.error());
     res.status = 201;
     res.set_header("Location", "/v1/sessions/" + s->vehicle_id);
     res.set_content(json_codec::sessionJson(s.value()), kJson);
@@ -149,23 +182,21 @@ void HttpServer::routes() {
   });
   http_->Get(R"(/v1/sessions/([^/]+))", [svc](const httplib::Request& req, httplib::Response& res) {
     Outcome<SessionInfo> s = svc->getSession(req.matches[1]);
-    if (!s.ok()) return sendError(res, s.error());
+    if (!s.ok()) return fail(svc, res, s.error());
     res.set_content(json_codec::sessionJson(s.value()), kJson);
   });
   http_->Delete(R"(/v1/sessions/([^/]+))", [svc](const httplib::Request& req, httplib::Response& res) {
     Outcome<SessionInfo> s = svc->deleteSession(req.matches[1]);
-    if (!s.ok()) return sendError(res, s.error());
+    if (!s.ok()) return fail(svc, res, s.error());
     res.set_content(json_codec::sessionJson(s.value()), kJson);
   });
 
   auto ingest = [svc](json_codec::BatchShape shape) {
     return [svc, shape](const httplib::Request& req, httplib::Response& res) {
       const std::int64_t rx_mono = monoNowNs(), rx_utc = utcNowNs();
+      if (!jsonBody(svc, req, res)) return;
       Outcome<IngestBatch> b = json_codec::parseBatch(req.body, shape);
-      if (!b.ok()) {
-        svc->metrics().countError(b.error().kind);
-        return sendError(res, b.error());
-      }
+      if (!b.ok()) return fail(svc, res, b.error());
       b->receive_mono_ns = rx_mono;
       b->receive_utc_ns = rx_utc;
       Outcome<IngestAck> a = svc->ingest(req.matches[1], std::move(b.value()));
@@ -180,9 +211,9 @@ void HttpServer::routes() {
   http_->Get(R"(/v1/sessions/([^/]+)/estimate)", [svc](const httplib::Request& req, httplib::Response& res) {
     std::optional<TimeNs> t;
     ServiceError err;
-    if (!queryTime(req, "t", &t, &err)) return sendError(res, err);
+    if (!queryTime(req, "t", &t, &err)) return fail(svc, res, err);
     Outcome<EstimateOut> e = svc->estimate(req.matches[1], t);
-    if (!e.ok()) return sendError(res, e.error());
+    if (!e.ok()) return fail(svc, res, e.error());
     res.set_content(json_codec::estimateJson(req.matches[1], e.value()), kJson);
   });
   http_->Get(R"(/v1/sessions/([^/]+)/trajectory)", [svc](const httplib::Request& req, httplib::Response& res) {
@@ -190,24 +221,51 @@ void HttpServer::routes() {
     const std::string fmt_s = req.has_param("format") ? req.get_param_value("format") : "json";
     TrajectoryKind kind = TrajectoryKind::kSmoothed;
     if (kind_s == "realtime") kind = TrajectoryKind::kRealtime;
-    else if (kind_s != "smoothed") return sendError(res, makeError(ErrorKind::kBadRequest, "realtime|smoothed", "kind"));
+    else if (kind_s != "smoothed") {
+      return fail(svc, res, makeError(ErrorKind::kBadRequest, "realtime|smoothed", "kind"));
+    }
     json_codec::TrajectoryFormat fmt = json_codec::TrajectoryFormat::kJson;
     if (fmt_s == "csv") fmt = json_codec::TrajectoryFormat::kCsv;
     else if (fmt_s == "pos") fmt = json_codec::TrajectoryFormat::kPos;
     else if (fmt_s == "geojson") fmt = json_codec::TrajectoryFormat::kGeoJson;
-    else if (fmt_s != "json") return sendError(res, makeError(ErrorKind::kBadRequest, "json|csv|pos|geojson", "format"));
+    else if (fmt_s != "json") {
+      return fail(svc, res, makeError(ErrorKind::kBadRequest, "json|csv|pos|geojson", "format"));
+    }
     std::optional<TimeNs> from, to;
     ServiceError err;
-    if (!queryTime(req, "from", &from, &err) || !queryTime(req, "to", &to, &err)) return sendError(res, err);
+    if (!queryTime(req, "from", &from, &err) || !queryTime(req, "to", &to, &err)) return fail(svc, res, err);
     Outcome<std::vector<EstimateOut>> tr =
         svc->trajectory(req.matches[1], kind, from.value_or(std::numeric_limits<TimeNs>::min()),
                         to.value_or(std::numeric_limits<TimeNs>::max()));
-    if (!tr.ok()) return sendError(res, tr.error());
+    if (!tr.ok()) return fail(svc, res, tr.error());
     std::string content_type;
     Outcome<std::string> body = json_codec::trajectoryBody(req.matches[1], kind, tr.value(), fmt, &content_type);
-    if (!body.ok()) return sendError(res, body.error());
+    if (!body.ok()) return fail(svc, res, body.error());
     res.set_content(body.value(), content_type.c_str());
   });
+  methodNotAllowed();
+}
+
+// Every method a route does not serve answers 405 naming the ones it does
+// (httplib alone answers 404, as if the resource did not exist).
+void HttpServer::methodNotAllowed() {
+  Service* svc = service_;
+  for (const http_checks::RouteMethods& r : http_checks::routeTable()) {
+    const std::string allow = r.allow;
+    auto h = [svc, allow](const httplib::Request& req, httplib::Response& res) {
+      res.set_header("Allow", allow);
+      fail(svc, res, makeError(ErrorKind::kMethodNotAllowed, req.method + " not allowed here (Allow: " + allow + ")"));
+    };
+    for (const std::string& m : http_checks::routableMethods()) {
+      if (std::find(r.methods.begin(), r.methods.end(), m) != r.methods.end()) continue;
+      if (m == "GET") http_->Get(r.pattern, h);
+      if (m == "POST") http_->Post(r.pattern, h);
+      if (m == "PUT") http_->Put(r.pattern, h);
+      if (m == "PATCH") http_->Patch(r.pattern, h);
+      if (m == "DELETE") http_->Delete(r.pattern, h);
+      if (m == "OPTIONS") http_->Options(r.pattern, h);
+    }
+  }
 }
 
 }  // namespace rtfgo::server

@@ -33,6 +33,7 @@ class HttpServer {
 
  private:
   void routes();
+  void methodNotAllowed();
   Service* service_;
   std::unique_ptr<httplib::Server> http_;
   std::thread thread_;

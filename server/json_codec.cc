@@ -34,19 +34,26 @@ json estimateObject(const std::string& vehicle_id, const EstimateOut& o) {
   j["vehicle_id"] = vehicle_id;
   j["kind"] = toString(e.kind);
   j["status"] = toString(e.status);
-  j["t_ns"] = e.t_ns;
+  // Without a state behind it (before the first solution the estimator says
+  // initializing, or no_solution with a zero covariance) the state fields are
+  // null, not zeros that read as a position at 0 N 0 E; t_ns is null until a
+  // sample was processed (ingest refuses t_ns <= 0, so 0 means none).
+  const bool solved = e.status != EstimateStatus::kInitializing &&
+                      !(e.status == EstimateStatus::kNoSolution && e.cov_p_m2.isZero(0.0));
+  const json none(nullptr);
+  j["t_ns"] = e.t_ns > 0 ? json(e.t_ns) : none;
   j["state_id"] = e.state_id;
-  j["lat_deg"] = e.lat_deg;
-  j["lon_deg"] = e.lon_deg;
-  j["h_m"] = e.h_m;
-  j["p_w_b_enu_m"] = vec(e.p_w_b);
-  j["v_w_enu_mps"] = vec(e.v_w);
-  j["q_w_b_xyzw"] = json::array({e.q_w_b.x(), e.q_w_b.y(), e.q_w_b.z(), e.q_w_b.w()});
-  j["b_a_mps2"] = vec(e.b_a);
-  j["b_g_radps"] = vec(e.b_g);
-  j["sd_p_enu_m"] = sdOf(e.cov_p_m2);
-  j["sd_v_enu_mps"] = sdOf(e.cov_v_m2ps2);
-  j["sd_theta_rad"] = sdOf(e.cov_theta_rad2);
+  j["lat_deg"] = solved ? json(e.lat_deg) : none;
+  j["lon_deg"] = solved ? json(e.lon_deg) : none;
+  j["h_m"] = solved ? json(e.h_m) : none;
+  j["p_w_b_enu_m"] = solved ? vec(e.p_w_b) : none;
+  j["v_w_enu_mps"] = solved ? vec(e.v_w) : none;
+  j["q_w_b_xyzw"] = solved ? json::array({e.q_w_b.x(), e.q_w_b.y(), e.q_w_b.z(), e.q_w_b.w()}) : none;
+  j["b_a_mps2"] = solved ? vec(e.b_a) : none;
+  j["b_g_radps"] = solved ? vec(e.b_g) : none;
+  j["sd_p_enu_m"] = solved ? sdOf(e.cov_p_m2) : none;
+  j["sd_v_enu_mps"] = solved ? sdOf(e.cov_v_m2ps2) : none;
+  j["sd_theta_rad"] = solved ? sdOf(e.cov_theta_rad2) : none;
   const EstimateLatency& l = e.latency;
   json lat;
   lat["clock_domains"] = {{"measurement", "GPS ns since 1980-01-06"}, {"service_utc", "UNIX ns, UTC"},

@@ -33,7 +33,7 @@ struct Metrics {
   std::atomic<std::uint64_t> sessions_created{0}, sessions_deleted{0}, sessions_idle_closed{0};
   std::atomic<std::uint64_t> batches_applied{0}, batches_duplicate{0}, batches_rejected{0};
   std::atomic<std::uint64_t> imu_in{0}, gnss_in{0}, imu_rejected{0}, gnss_rejected{0};
-  std::array<std::atomic<std::uint64_t>, 9> errors{};  // by ErrorKind
+  std::array<std::atomic<std::uint64_t>, kErrorKindCount> errors{};  // by ErrorKind
   Histogram solve_time, update_time, queue_time, ingest_latency;  // s
 
   void countError(ErrorKind kind) { errors[static_cast<std::size_t>(kind)].fetch_add(1); }

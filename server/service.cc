@@ -20,6 +20,9 @@ int httpStatus(ErrorKind kind) {
     case ErrorKind::kBadRequest: return 400;
     case ErrorKind::kUnauthorized: return 401;
     case ErrorKind::kNotFound: return 404;
+    case ErrorKind::kMethodNotAllowed: return 405;
+    case ErrorKind::kLengthRequired: return 411;
+    case ErrorKind::kUnsupportedMediaType: return 415;
     case ErrorKind::kConflict: return 409;
     case ErrorKind::kPayloadTooLarge: return 413;
     case ErrorKind::kInvalidValue: return 422;
@@ -35,6 +38,9 @@ const char* errorCode(ErrorKind kind) {
     case ErrorKind::kBadRequest: return "bad_request";
     case ErrorKind::kUnauthorized: return "unauthorized";
     case ErrorKind::kNotFound: return "not_found";
+    case ErrorKind::kMethodNotAllowed: return "method_not_allowed";
+    case ErrorKind::kLengthRequired: return "length_required";
+    case ErrorKind::kUnsupportedMediaType: return "unsupported_media_type";
     case ErrorKind::kConflict: return "conflict";
     case ErrorKind::kPayloadTooLarge: return "payload_too_large";
     case ErrorKind::kInvalidValue: return "invalid_value";

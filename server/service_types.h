@@ -22,6 +22,9 @@ enum class ErrorKind {
   kBadRequest,       // 400 malformed (not JSON, wrong type, missing field)
   kUnauthorized,     // 401 missing/wrong bearer token
   kNotFound,         // 404 unknown session / route
+  kMethodNotAllowed, // 405 a route that does not take this method (Allow lists the ones it takes)
+  kLengthRequired,   // 411 a body without Content-Length or chunked encoding
+  kUnsupportedMediaType,  // 415 a JSON route given a body that is not declared JSON
   kConflict,         // 409 session exists, sequence-number conflict, session finished
   kPayloadTooLarge,  // 413 body or batch too large
   kInvalidValue,     // 422 NaN, time going backwards, sigma <= 0, out-of-range option
@@ -29,6 +32,7 @@ enum class ErrorKind {
   kUnavailable,      // 503 server-wide overload, capacity, shutting down
   kInternal,         // 500 a bug (never for bad input)
 };
+constexpr std::size_t kErrorKindCount = static_cast<std::size_t>(ErrorKind::kInternal) + 1;
 int httpStatus(ErrorKind kind);
 const char* errorCode(ErrorKind kind);  // "bad_request", "not_found", ...
 
