@@ -6,6 +6,7 @@
 
 #include "server/http_server.h"
 
+#include <strings.h>
 #include <sys/socket.h>
 
 #include <algorithm>
@@ -118,7 +119,7 @@ void HttpServer::routes() {
     // timeout passes (5 s of a thread): refuse it before reading. The unread
     // body would be taken as the next request: close the connection.
     if (hasBodyMethod(req.method) && !req.has_header("Content-Length") &&
-        req.get_header_value("Transfer-Encoding").find("chunked") == std::string::npos) {
+        strcasecmp(req.get_header_value("Transfer-Encoding").c_str(), "chunked") != 0) {
       res.set_header("Connection", "close");
       fail(svc, res, makeError(ErrorKind::kLengthRequired, "a body needs Content-Length (or chunked encoding)",
                                "Content-Length"));

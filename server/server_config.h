@@ -53,8 +53,8 @@ struct ServerConfig {
   // session unchanged). In force: min(max_seq_jump, idempotency_window), so the
   // seqs an accepted jump skips stay acceptable as late batches.
   std::size_t max_seq_jump = 256;
-  // Largest step of a sample's time past the session's newest sample (422
-  // beyond, nothing applied), s.
+  // Largest step of a sample's time past the newest sample before it (the
+  // session's, then the batch's own; 422 beyond, nothing applied), s.
   double max_time_jump_s = 600.0;
 
   // --- estimator defaults of every session (overridable per session) ---

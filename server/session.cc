@@ -61,28 +61,33 @@ std::optional<ServiceError> Session::checkSeqAndTimes(const IngestBatch& batch) 
                          std::to_string(last_seq_) + ")",
                      "seq");
   }
-  // Samples far ahead of the session's newest (or, first, of the batch's
-  // earliest) would hold the reorder window's horizon there: refused.
-  TimeNs ref_ns = std::max(newest_imu_ns_, newest_gnss_ns_);
-  if (ref_ns == std::numeric_limits<TimeNs>::min()) {
-    ref_ns = std::numeric_limits<TimeNs>::max();
-    for (const ImuSample& s : batch.imu) ref_ns = std::min(ref_ns, s.t_ns);
-    for (const GnssFix& f : batch.gnss) ref_ns = std::min(ref_ns, f.t_ns);
+  // A sample far ahead of the newest before it (the session's newest, then the
+  // batch's own earlier samples; first batch: its earliest sample) would hold
+  // the reorder window's horizon there: refused. A long batch of samples
+  // close to each other is fine.
+  TimeNs start_ns = std::max(newest_imu_ns_, newest_gnss_ns_);
+  if (start_ns == std::numeric_limits<TimeNs>::min()) {
+    start_ns = std::numeric_limits<TimeNs>::max();
+    if (!batch.imu.empty()) start_ns = std::min(start_ns, batch.imu.front().t_ns);
+    if (!batch.gnss.empty()) start_ns = std::min(start_ns, batch.gnss.front().t_ns);
   }
   const TimeNs max_jump_ns = secondsToNs(settings_.max_time_jump_s);
-  auto tooFar = [&](TimeNs t_ns, const char* stream, std::size_t i) -> std::optional<ServiceError> {
-    if (t_ns <= ref_ns || t_ns - ref_ns <= max_jump_ns) return std::nullopt;  // both in (0, 4e18]: no overflow
-    std::ostringstream ss;
-    ss << "time " << nsToSeconds(t_ns - ref_ns) << " s after the session's newest sample (max_time_jump_s "
-       << settings_.max_time_jump_s << ")";
-    return makeError(ErrorKind::kInvalidValue, ss.str(), std::string(stream) + "[" + std::to_string(i) + "].t_ns");
+  auto jump = [&](const auto& samples, const char* stream) -> std::optional<ServiceError> {
+    TimeNs before_ns = start_ns;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const TimeNs t_ns = samples[i].t_ns;  // in (0, 4e18] (validated): no overflow below
+      if (t_ns > before_ns && t_ns - before_ns > max_jump_ns) {
+        std::ostringstream ss;
+        ss << "time " << nsToSeconds(t_ns - before_ns) << " s after the newest sample before it (max_time_jump_s "
+           << settings_.max_time_jump_s << ")";
+        return makeError(ErrorKind::kInvalidValue, ss.str(), std::string(stream) + "[" + std::to_string(i) + "].t_ns");
+      }
+      before_ns = std::max(before_ns, t_ns);
+    }
+    return std::nullopt;
   };
-  for (std::size_t i = 0; i < batch.imu.size(); ++i) {
-    if (std::optional<ServiceError> e = tooFar(batch.imu[i].t_ns, "imu", i)) return e;
-  }
-  for (std::size_t i = 0; i < batch.gnss.size(); ++i) {
-    if (std::optional<ServiceError> e = tooFar(batch.gnss[i].t_ns, "gnss", i)) return e;
-  }
+  if (std::optional<ServiceError> e = jump(batch.imu, "imu")) return e;
+  if (std::optional<ServiceError> e = jump(batch.gnss, "gnss")) return e;
   return std::nullopt;
 }
 

@@ -29,7 +29,7 @@ struct SessionSettings {
   std::size_t max_trajectory_points = 36000;
   std::size_t idempotency_window = 256;
   std::uint64_t max_seq_jump = 256;       // largest seq step past the highest seq (409 beyond)
-  double max_time_jump_s = 600.0;         // largest step of a sample past the session's newest, s (422 beyond)
+  double max_time_jump_s = 600.0;         // largest step of a sample past the newest before it, s (422 beyond)
   std::shared_ptr<TrajectoryBudget> budget;  // server-wide cap on stored estimates (none: per-session cap only)
 };
 
@@ -45,7 +45,7 @@ class Session {
   // (same seq, same digest) return the stored ack marked duplicate; a reused seq
   // with other content, one idempotency_window or more behind the highest seq
   // seen, or more than max_seq_jump past it, is a 409; a sample more than
-  // max_time_jump_s after the session's newest is a 422 - each refused before
+  // max_time_jump_s after the newest sample before it is a 422 - each refused before
   // anything is applied. Gaps and lower unseen seqs (late batches) are applied.
   // start_mono_ns: when the worker began; updates gets each smoother update's
   // (solve time, total time), s.

@@ -94,10 +94,18 @@ TEST(ServerIngestRange, NonPositiveAbsurdAndFarFutureTimesAreRefused) {
   EXPECT_EQ(info["imu_accepted"], 1);
   EXPECT_EQ(info["gnss_accepted"], 0);
   EXPECT_EQ(info["last_seq"], 1);
+  // A jump inside the batch, after samples close to the newest, is refused too.
+  expectRefused(s.post(batch(2, imu(kT0 + 10000000) + "," + imu(kT0 + kDayNs))), 422, "imu[1].t_ns");
   // Within max_time_jump_s is a gap, accepted.
   auto ok = s.post(batch(2, imu(kT0 + 10000000), fix(kT0 + 10000000)));
   ASSERT_EQ(ok->status, 200) << ok->body;
   EXPECT_EQ(json::parse(ok->body)["accepted"]["gnss"], 1);
+  // A long batch of fixes 1 s apart spans more than max_time_jump_s (600 s): accepted.
+  std::string fixes;
+  for (int k = 1; k <= 700; ++k) fixes += (k > 1 ? "," : "") + fix(kT0 + k * 1000000000LL);
+  auto long_batch = s.post(batch(3, "", fixes));
+  ASSERT_EQ(long_batch->status, 200) << long_batch->body.substr(0, 300);
+  EXPECT_EQ(json::parse(long_batch->body)["accepted"]["gnss"], 700);
 }
 
 TEST(ServerIngestRange, QueryTimesArePlainDecimalSeconds) {
