@@ -57,7 +57,12 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
     // fix sees the antenna of the lever arm in use, t_d later (antennaAtFix).
     r->x0.p_w_b += m.z_w - antennaAtFix(r->x0, m.w_b_radps);
     const auto t0 = std::chrono::steady_clock::now();
-    smoother->initialize(r->x0, r->P0, true, m);
+    if (!smoother->initialize(r->x0, r->P0, true, m)) {
+      summary.status = EstimateStatus::kInitializing;
+      summary.rejection_reason = "initial covariance not positive definite";
+      out->push_back(summary);
+      return m;
+    }
     receiver_cov_w_m2 = m.cov_w_m2;
     fixes_since_start = 1;
     last_accepted_fix_t_ns = fix.t_ns;
@@ -234,7 +239,10 @@ void Estimator::Impl::restartWindow(const NavState& x, Matrix15d P0, const std::
   smoother->predict(preintegrate(x.t_ns), &x_pred, &P_pred);
   P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal() = P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal().cwiseMax(0.1 * 0.1);
   releaseWindow();
-  smoother->initialize(x, P0, true, m);
+  if (!smoother->initialize(x, P0, true, m)) {
+    reset("re-anchor covariance not positive definite (" + why + ")", summary);
+    return;
+  }
   consensus.correct(x.t_ns, x.p_w_b - x_pred.p_w_b, x.v_w - x_pred.v_w);
   fixes_since_start = 1;
   consecutive_high_nis = 0;

@@ -4,6 +4,7 @@
 // validation, retry digest, queueing) is service_ingest.cc.
 #include "server/service.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <future>
@@ -19,6 +20,9 @@ int httpStatus(ErrorKind kind) {
     case ErrorKind::kBadRequest: return 400;
     case ErrorKind::kUnauthorized: return 401;
     case ErrorKind::kNotFound: return 404;
+    case ErrorKind::kMethodNotAllowed: return 405;
+    case ErrorKind::kLengthRequired: return 411;
+    case ErrorKind::kUnsupportedMediaType: return 415;
     case ErrorKind::kConflict: return 409;
     case ErrorKind::kPayloadTooLarge: return 413;
     case ErrorKind::kInvalidValue: return 422;
@@ -34,6 +38,9 @@ const char* errorCode(ErrorKind kind) {
     case ErrorKind::kBadRequest: return "bad_request";
     case ErrorKind::kUnauthorized: return "unauthorized";
     case ErrorKind::kNotFound: return "not_found";
+    case ErrorKind::kMethodNotAllowed: return "method_not_allowed";
+    case ErrorKind::kLengthRequired: return "length_required";
+    case ErrorKind::kUnsupportedMediaType: return "unsupported_media_type";
     case ErrorKind::kConflict: return "conflict";
     case ErrorKind::kPayloadTooLarge: return "payload_too_large";
     case ErrorKind::kInvalidValue: return "invalid_value";
@@ -113,6 +120,8 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   settings.max_trajectory_points = config_.max_trajectory_points;
   settings.budget = trajectory_budget_;
   settings.idempotency_window = config_.idempotency_window;
+  settings.max_seq_jump = std::min<std::uint64_t>(config_.max_seq_jump, config_.idempotency_window);
+  settings.max_time_jump_s = config_.max_time_jump_s;
   if (!(settings.late_tolerance_s >= 0.0 && settings.late_tolerance_s <= 10.0)) {
     return makeError(ErrorKind::kInvalidValue, "late_tolerance_s must be in [0, 10] s", "late_tolerance_s");
   }
@@ -145,8 +154,16 @@ Outcome<R> Service::runOn(const std::shared_ptr<Slot>& slot, std::function<Outco
                           TaskCost cost) {
   auto promise = std::make_shared<std::promise<Outcome<R>>>();
   std::future<Outcome<R>> fut = promise->get_future();
-  const bool queued = pool_.submit(
-      slot->shard, slot.get(), [slot, fn, promise] { promise->set_value(fn(*slot->session)); }, cost, force);
+  // A throwing operation (a bug, or out of memory) answers 500 instead of
+  // leaving the caller waiting for a promise nobody sets.
+  auto task = [slot, fn, promise] {
+    try {
+      promise->set_value(fn(*slot->session));
+    } catch (...) {
+      promise->set_value(makeError(ErrorKind::kInternal, "internal error in a session operation"));
+    }
+  };
+  const bool queued = pool_.submit(slot->shard, slot.get(), std::move(task), cost, force);
   if (!queued) return makeError(ErrorKind::kUnavailable, "worker queue full or server stopping");
   return fut.get();
 }
@@ -193,18 +210,27 @@ std::vector<SessionInfo> Service::listSessions() {
 }
 
 Outcome<SessionInfo> Service::deleteSession(const std::string& vehicle_id) {
-  std::shared_ptr<Slot> slot = sessions_.remove(vehicle_id);
-  if (!slot) return makeError(ErrorKind::kNotFound, "no session '" + vehicle_id + "'", "vehicle_id");
+  ServiceError err;
+  std::shared_ptr<Slot> slot = lookup(vehicle_id, false, &err);
+  if (!slot) return err;
+  // The session leaves the map only once its finish task has run: a delete the
+  // worker queue cannot take (503) leaves it in place, unfinished, to be
+  // deleted again. Batches queued behind the finish answer 404 (closed).
   Outcome<SessionInfo> r = runOn<SessionInfo>(
       slot,
-      [](Session& s) -> Outcome<SessionInfo> {
+      [slot](Session& s) -> Outcome<SessionInfo> {
+        if (slot->closed.load()) return makeError(ErrorKind::kNotFound, "session was closed", "vehicle_id");
         s.finish(utcNowNs());
+        slot->closed.store(true);
         return s.info();
       },
-      /*force=*/true, TaskCost::kExpensive);
-  pool_.releaseShard(slot->shard);
-  metrics_.sessions_deleted.fetch_add(1);
-  log(LogLevel::kInfo, "session_deleted", vehicle_id);
+      /*force=*/false, TaskCost::kExpensive);
+  if (!r.ok()) return r;
+  if (sessions_.removeIf(vehicle_id, slot)) {
+    pool_.releaseShard(slot->shard);
+    metrics_.sessions_deleted.fetch_add(1);
+    log(LogLevel::kInfo, "session_deleted", vehicle_id);
+  }
   return r;
 }
 

@@ -22,6 +22,9 @@ enum class ErrorKind {
   kBadRequest,       // 400 malformed (not JSON, wrong type, missing field)
   kUnauthorized,     // 401 missing/wrong bearer token
   kNotFound,         // 404 unknown session / route
+  kMethodNotAllowed, // 405 a route that does not take this method (Allow lists the ones it takes)
+  kLengthRequired,   // 411 a body without Content-Length or chunked encoding
+  kUnsupportedMediaType,  // 415 a JSON route given a body that is not declared JSON
   kConflict,         // 409 session exists, sequence-number conflict, session finished
   kPayloadTooLarge,  // 413 body or batch too large
   kInvalidValue,     // 422 NaN, time going backwards, sigma <= 0, out-of-range option
@@ -29,6 +32,7 @@ enum class ErrorKind {
   kUnavailable,      // 503 server-wide overload, capacity, shutting down
   kInternal,         // 500 a bug (never for bad input)
 };
+constexpr std::size_t kErrorKindCount = static_cast<std::size_t>(ErrorKind::kInternal) + 1;
 int httpStatus(ErrorKind kind);
 const char* errorCode(ErrorKind kind);  // "bad_request", "not_found", ...
 
@@ -38,22 +42,30 @@ struct ServiceError {
   std::string field;  // offending field path ("imu[3].f_b"), "" if none
 };
 
-// A value or a ServiceError.
+// A value or a ServiceError. value() of an error is a value-initialized T
+// (as rtfgo::Result): a misuse reads a default, never an empty optional.
 template <class T>
 class Outcome {
  public:
-  Outcome(T value) : value_(std::move(value)) {}              // NOLINT: implicit by design
+  Outcome(T value) : value_(std::move(value)), ok_(true) {}   // NOLINT: implicit by design
   Outcome(ServiceError error) : error_(std::move(error)) {}   // NOLINT: implicit by design
-  bool ok() const { return value_.has_value(); }
+  bool ok() const { return ok_; }
   const ServiceError& error() const { return error_; }
-  T& value() & { return *value_; }
-  const T& value() const& { return *value_; }
-  T* operator->() { return &*value_; }
-  const T* operator->() const { return &*value_; }
+  T& value() & {
+    if (!value_) value_.emplace();
+    return *value_;
+  }
+  const T& value() const& {
+    static const T kFallback{};
+    return value_ ? *value_ : kFallback;
+  }
+  T* operator->() { return &value(); }
+  const T* operator->() const { return &value(); }
 
  private:
   std::optional<T> value_;
   ServiceError error_;
+  bool ok_ = false;
 };
 
 inline ServiceError makeError(ErrorKind kind, std::string message, std::string field = "") {
