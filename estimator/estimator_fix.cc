@@ -45,7 +45,9 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
   recent_fixes.push_back(InitFix{fix.t_ns, m.z_w, m.cov_w_m2, m.has_velocity, m.z_v_w});
   if (recent_fixes.size() > 3) recent_fixes.pop_front();
   if (!smoother->initialized()) {
-    InitFix f{fix.t_ns, m.z_w, m.cov_w_m2, m.has_velocity, m.z_v_w};
+    // The cold start judges its fixes by the receiver's covariance as configured: a noise
+    // scale learnt before a reset would let a run of blunders pass for a line.
+    InitFix f{fix.t_ns, m.z_w, fixCovariance(fix, frame, options, 1.0), m.has_velocity, m.z_v_w};
     std::optional<InitResult> r = init->addFix(f, imu);
     if (!r) {
       summary.status = EstimateStatus::kInitializing;
@@ -131,6 +133,18 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
       screen.decide(gate_on ? std::optional<double>(summary.nis) : std::nullopt,
                     screen.stepNis(fix.t_ns, m.z_w, p_ant_pred_w, smoother->newestCovariance().block<3, 3>(kIdxV, kIdxV)),
                     nsToSeconds(fix.t_ns - last_accepted_fix_t_ns));
+  if (d.action == FixAction::kReanchor && !d.motion_verified && !m.has_velocity &&
+      nsToSeconds(fix.t_ns - last_accepted_fix_t_ns) > options.reanchor_outage_s) {
+    // After a long outage the IMU-only velocity and heading are no reference (M8T SPP,
+    // 72 s: 150 m/s off with a claimed sigma of 15 m/s), and one fix is no position
+    // either: start cold, as at the first fix, from a line of consistent fixes
+    // (initializer.h), with the noise scale and the biases' prior as they were.
+    reset("no accepted fix for " + std::to_string(nsToSeconds(fix.t_ns - last_accepted_fix_t_ns)) + " s: cold start",
+          &summary);
+    out->push_back(summary);
+    recent_fixes.pop_back();  // applyFix records it again
+    return applyFix(fix, out);
+  }
   if (d.action == FixAction::kReanchor) {
     reanchor(fix, m, d.reason, !d.motion_verified, &summary);
     out->push_back(summary);

@@ -1,5 +1,6 @@
 #include "estimator/initializer.h"
 
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
 
@@ -9,6 +10,7 @@ namespace {
 // Fixes over this span feed the velocity/heading fit: long enough to average GNSS
 // noise (sigma_v ~ sigma_p / 4 m/s at 1 Hz), short enough for a car's heading.
 constexpr double kFitWindow_s = 4.0;
+constexpr double kBlunderChi2 = 16.27;  // chi^2(3, 0.999), per fix against the fitted line
 
 // Least-squares line fit z(t) = a + b (t - t_ref) over the fixes; returns b and a,
 // and the 1-sigma of each horizontal slope component from the fixes' sigmas, m/s.
@@ -86,6 +88,10 @@ std::optional<InitResult> Initializer::addFix(const InitFix& fix, const ImuBuffe
   for (const InitFix& f : fixes_) {
     const Eigen::Vector3d res = f.z_w - (p_fit + v_w * nsToSeconds(f.t_ns - fix.t_ns));
     if (res.squaredNorm() > 9.0 * f.cov_w_m2.trace() + 1e-4) return std::nullopt;
+    // ... also along the fix's own error ellipse (chi^2(3, 0.999)): one blunder among
+    // three fixes bends the line by a third of its size, which a test on the trace of a
+    // flat (2 m horizontal, 5 m vertical) ellipse lets through.
+    if (res.dot(f.cov_w_m2.ldlt().solve(res)) > kBlunderChi2) return std::nullopt;
   }
   if (fix.has_velocity) v_w = fix.v_w;
   const double speed = v_w.head<2>().norm();

@@ -347,6 +347,36 @@ namespace {
 // The simulator can put the Earth rate into the gyro: uncompensated, its horizontal
 // part tilts the attitude (gravity leaks into the horizontal, error ~ g ω t³ / 6, ~3 m
 // after 30 s); with earth_rotation on the estimator removes it.
+// A 50 s GNSS outage (longer than reanchor_outage_s): the dead-reckoned velocity and
+// heading are no reference afterwards, so the session starts cold at the first fixes
+// instead of re-anchoring one fix onto them; it is back within a few seconds and on
+// the truth, and no estimate claims a solution during the cold start.
+TEST(EstimatorSim, ALongOutageEndsInAColdStart) {
+  sim::SimOptions so = urbanDrive(21, 150.0);
+  so.outages_s = {{50.0, 100.0}};
+  sim::SimData d = sim::simulate(so);
+  EstimatorOptions o = matchedOptions(d);
+  ASSERT_LT(o.reanchor_outage_s, 50.0);
+  SimRun r = runSim(d, o);
+  int cold = 0, reanchored = 0;
+  for (const UpdateSummary& u : r.summaries) {
+    if (u.reset_reason.find("cold start") != std::string::npos) ++cold;
+    if (u.reset_reason.find("re-anchored") != std::string::npos) ++reanchored;
+  }
+  EXPECT_EQ(cold, 1);
+  EXPECT_EQ(reanchored, 0);
+  const TimeNs t_back = d.imu.front().t_ns + 100 * kNsPerS;
+  TimeNs first_fused = std::numeric_limits<TimeNs>::max();
+  double max_err = 0.0;
+  for (const Estimate& e : r.fused) {
+    if (e.t_ns < t_back) continue;
+    first_fused = std::min(first_fused, e.t_ns);
+    max_err = std::max(max_err, (posInSim(d, e) - d.truthAt(e.t_ns).p_w_b).norm());
+  }
+  EXPECT_LE(nsToSeconds(first_fused - t_back), 8.0);
+  EXPECT_LT(max_err, 8.0);
+}
+
 TEST(EstimatorSim, EarthRotationCompensation) {
   sim::SimOptions so;
   so.motion = sim::Motion::kFigureEight;

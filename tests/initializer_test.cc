@@ -76,5 +76,39 @@ TEST(Initializer, ModerateSpeedWithQuietImuWaits) {
   EXPECT_FALSE(firstInit(3.0, 0.0, 12).has_value());
 }
 
+// Three fixes 1 s apart on an 11 m/s east-going track (sigma 2 m horizontal, 5 m
+// vertical), the newest 40 m north of it (a single-point blunder). The least-squares
+// line bends by a third of the blunder: residuals (6.7, -13.3, 6.7) m, inside a test
+// on the covariance trace (9 tr = 297 m²) but far outside the fixes' 2 m ellipses.
+// The start must wait for fixes that agree, and then sit on the track.
+TEST(Initializer, ABlunderAmongTheFirstFixesDoesNotStartTheSession) {
+  std::mt19937 rng(5);
+  const ImuBuffer imu = quietImu(12.0, &rng);
+  EstimatorOptions o;
+  Initializer init(o, kG_w);
+  const Eigen::Matrix3d cov = Eigen::Vector3d(4.0, 4.0, 25.0).asDiagonal();
+  for (int k = 1; k <= 3; ++k) {
+    InitFix f;
+    f.t_ns = secondsToNs(k);
+    f.z_w = Eigen::Vector3d(11.0 * k, k == 3 ? 40.0 : 0.0, 0.0);
+    f.cov_w_m2 = cov;
+    EXPECT_FALSE(init.addFix(f, imu).has_value()) << "started on a blunder at fix " << k;
+  }
+  std::optional<InitResult> r;
+  int k = 4;
+  for (; k <= 10 && !r; ++k) {
+    InitFix f;
+    f.t_ns = secondsToNs(k);
+    f.z_w = Eigen::Vector3d(11.0 * k, 0.0, 0.0);
+    f.cov_w_m2 = cov;
+    r = init.addFix(f, imu);
+  }
+  ASSERT_TRUE(r.has_value()) << "clean fixes after the blunder never started the session";
+  EXPECT_LE(k - 1, 8);  // once the blunder has left the 4 s fit window (fixes at most 4 s old are kept)
+  EXPECT_LT(std::abs(r->x0.p_w_b.y()), 1.0);
+  EXPECT_NEAR(r->x0.v_w.x(), 11.0, 0.5);
+  EXPECT_LT(std::abs(r->x0.v_w.y()), 0.5);
+}
+
 }  // namespace
 }  // namespace rtfgo
