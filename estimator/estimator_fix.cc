@@ -58,6 +58,9 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
     // The initializer places the IMU at the fix with the configured lever arm; the
     // fix sees the antenna of the lever arm in use, t_d later (antennaAtFix).
     r->x0.p_w_b += m.z_w - antennaAtFix(r->x0, m.w_b_radps);
+    // The start was judged by the configured covariance; its prior weighs like the fixes
+    // that follow (with the noise scale learnt before a reset).
+    r->P0.block<3, 3>(kIdxP, kIdxP) = m.cov_w_m2;
     const auto t0 = std::chrono::steady_clock::now();
     if (!smoother->initialize(r->x0, r->P0, true, m)) {
       summary.status = EstimateStatus::kInitializing;
@@ -118,7 +121,10 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
   // makes a drifted state look consistent with fixes it can no longer follow.
   const Eigen::Matrix3d S_configured = HPHt + cov_configured;
   const bool disputed = options.gnss_chi2_gate > 0.0 && nu.dot(S_configured.ldlt().solve(nu)) > options.gnss_chi2_gate;
-  if (disputed) disputed_until_ns = fix.t_ns + secondsToNs(EstimateIntegrity::kDegradedHold_s);
+  if (disputed) {
+    disputed_fix_t_ns.push_back(fix.t_ns);
+    if (disputed_fix_t_ns.size() > kMaxDisputedFixes) disputed_fix_t_ns.pop_front();
+  }
   std::optional<Consensus> c;
   if (disputed) c = consensus.find(fix.t_ns, HPHt, P_pred.block<3, 3>(kIdxV, kIdxV));
   if (c) {
@@ -138,7 +144,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
     // After a long outage the IMU-only velocity and heading are no reference (M8T SPP,
     // 72 s: 150 m/s off with a claimed sigma of 15 m/s), and one fix is no position
     // either: start cold, as at the first fix, from a line of consistent fixes
-    // (initializer.h), with the noise scale and the biases' prior as they were.
+    // (initializer.h); the noise scale learnt so far is kept, the biases start again.
     reset("no accepted fix for " + std::to_string(nsToSeconds(fix.t_ns - last_accepted_fix_t_ns)) + " s: cold start",
           &summary);
     out->push_back(summary);
@@ -236,8 +242,10 @@ void Estimator::Impl::reanchorAtConsensus(const GnssFix& fix, const GnssMeasurem
   std::snprintf(why, sizeof(why), "consensus of %d fixes over %.1f s (%d agreed with the state): moved %.1f m",
                 c.inliers, c.span_s, c.agree_with_state, c.dp_w.norm());
   restartWindow(x, P0, c.newest_is_inlier ? std::optional<GnssMeasurement>(m) : std::nullopt, why, t0, summary);
-  if (!c.newest_is_inlier) {
+  if (!c.newest_is_inlier && smoother->initialized()) {
     summary->fix_accepted = false;
+    summary->status = EstimateStatus::kPropagating;
+    summary->rejection_reason = "not one of the consensus";
     ++counters.gnss_gated;
     --counters.gnss_accepted;
   }
@@ -257,7 +265,8 @@ void Estimator::Impl::restartWindow(const NavState& x, Matrix15d P0, const std::
     reset("re-anchor covariance not positive definite (" + why + ")", summary);
     return;
   }
-  consensus.correct(x.t_ns, x.p_w_b - x_pred.p_w_b, x.v_w - x_pred.v_w);
+  const NavState& x_new = smoother->newest();  // after the first solve
+  consensus.correct(x.t_ns, x_new.p_w_b - x_pred.p_w_b, x_new.v_w - x_pred.v_w);
   fixes_since_start = 1;
   consecutive_high_nis = 0;
   ++counters.resets;

@@ -39,11 +39,16 @@ struct Estimator::Impl {
   FixConsensus consensus;  // recent fixes against the state's trajectory (fix_consensus.h)
   GnssNoiseScale noise_scale;  // online receiver-covariance scale (gnss_noise_scale.h); kept across resets
   MountCalibration mount;  // online R_v_b refinement for the NHC (mount_calibration.h)
-  std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;
+  std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;  // previous accepted fix (antenna, world)
   // The newest accepted fix's covariance as weighted (m²): the receiver error that
   // persists from fix to fix, added to the output covariance (output_consider_gnss_error).
   std::optional<Eigen::Matrix3d> receiver_cov_w_m2;
-  TimeNs disputed_until_ns = std::numeric_limits<TimeNs>::min();  // integrity degraded up to this time  // previous accepted fix (antenna, world)
+  // Times of the fixes that disagreed with the state (chi^2 gate on the configured
+  // covariance): an estimate at t is degraded when one lies in [t - hold, t]. Kept
+  // across resets (the receiver disagreed, whatever the state did next); bounded.
+  std::deque<TimeNs> disputed_fix_t_ns;
+  static constexpr std::size_t kMaxDisputedFixes = 4096;
+  bool degradedAt(TimeNs t_ns) const;
   LocalFrame frame;
   Eigen::Vector3d g_w = Eigen::Vector3d(0, 0, -9.80665);
   ImuBuffer imu;

@@ -3,6 +3,7 @@
 // the smoother releases.
 #include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -31,6 +32,13 @@ EstimateStatus releasedStatus(const NodeOutput& n, TimeNs unbridged_after_ns, do
 
 }  // namespace
 
+bool Estimator::Impl::degradedAt(TimeNs t_ns) const {
+  // The latest disputed fix at or before t_ns, and whether t_ns is within the hold after it.
+  auto it = std::upper_bound(disputed_fix_t_ns.begin(), disputed_fix_t_ns.end(), t_ns);
+  if (it == disputed_fix_t_ns.begin()) return false;
+  return t_ns - *std::prev(it) <= secondsToNs(EstimateIntegrity::kDegradedHold_s);
+}
+
 Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, EstimateStatus status,
                                      EstimateKind kind) const {
   Estimate e;
@@ -58,7 +66,7 @@ Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, Esti
   const double semi_major2 = 0.5 * (P_h.trace() + std::hypot(P_h(0, 0) - P_h(1, 1), 2.0 * P_h(0, 1)));
   e.integrity.protection_h_m = EstimateIntegrity::kH * std::sqrt(std::max(0.0, semi_major2));
   e.integrity.protection_v_m = EstimateIntegrity::kV * std::sqrt(std::max(0.0, e.cov_p_m2(2, 2)));
-  e.integrity.degraded = x.t_ns <= disputed_until_ns;
+  e.integrity.degraded = degradedAt(x.t_ns);
   e.cov_theta_rad2 = P.block<3, 3>(kIdxTheta, kIdxTheta);
   e.cov_v_m2ps2 = P.block<3, 3>(kIdxV, kIdxV);
   e.latency.measurement_t_ns = last_accepted_fix_t_ns == std::numeric_limits<TimeNs>::min() ? 0 : last_accepted_fix_t_ns;

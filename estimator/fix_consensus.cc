@@ -29,7 +29,7 @@ double chi2(const Eigen::Vector3d& r, const Eigen::Matrix3d& S) {
 
 void FixConsensus::add(TimeNs t_ns, const Eigen::Vector3d& offset_w, const Eigen::Matrix3d& cov_w_m2) {
   if (!enabled() || !offset_w.allFinite() || !cov_w_m2.allFinite()) return;
-  fixes_.push_back(Fix{t_ns, offset_w, cov_w_m2, Eigen::Matrix3d::Zero()});
+  fixes_.push_back(Fix{t_ns, offset_w, cov_w_m2});
   const TimeNs keep_ns = secondsToNs(options_.window_s);
   while (!fixes_.empty() && (t_ns - fixes_.front().t_ns > keep_ns || fixes_.size() > kMaxFixes)) fixes_.pop_front();
 }
@@ -38,8 +38,21 @@ void FixConsensus::correct(TimeNs t_ns, const Eigen::Vector3d& dp_w, const Eigen
   for (Fix& f : fixes_) f.offset_w -= dp_w + dv_w * nsToSeconds(f.t_ns - t_ns);
 }
 
-bool FixConsensus::fitLine(const std::vector<int>& idx, TimeNs t_ref, Eigen::Matrix<double, 6, 1>* ab,
-                           Eigen::Matrix<double, 6, 6>* cov) const {
+FixConsensus::Information FixConsensus::information(TimeNs t_ns) const {
+  Information in;
+  in.info_w.resize(fixes_.size(), Eigen::Matrix3d::Zero());
+  in.valid.assign(fixes_.size(), false);
+  for (std::size_t k = 0; k < fixes_.size(); ++k) {
+    const Eigen::LLT<Eigen::Matrix3d> llt(fixes_[k].cov_w + modelCovariance(nsToSeconds(t_ns - fixes_[k].t_ns)));
+    if (llt.info() != Eigen::Success) continue;
+    in.info_w[k] = llt.solve(Eigen::Matrix3d::Identity());
+    in.valid[k] = in.info_w[k].allFinite();
+  }
+  return in;
+}
+
+bool FixConsensus::fitLine(const Information& in, const std::vector<int>& idx, TimeNs t_ref,
+                           Eigen::Matrix<double, 6, 1>* ab, Eigen::Matrix<double, 6, 6>* cov) const {
   // o_k = [I, (t_k − t_ref) I] [a; b] + e_k, e_k ~ N(0, info_k⁻¹).
   Eigen::Matrix<double, 6, 6> N = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> rhs = Eigen::Matrix<double, 6, 1>::Zero();
@@ -47,8 +60,9 @@ bool FixConsensus::fitLine(const std::vector<int>& idx, TimeNs t_ref, Eigen::Mat
     const Fix& f = fixes_[static_cast<std::size_t>(i)];
     Eigen::Matrix<double, 3, 6> A;
     A << Eigen::Matrix3d::Identity(), nsToSeconds(f.t_ns - t_ref) * Eigen::Matrix3d::Identity();
-    N += A.transpose() * f.info_w * A;
-    rhs += A.transpose() * f.info_w * f.offset_w;
+    const Eigen::Matrix3d& W = in.info_w[static_cast<std::size_t>(i)];
+    N += A.transpose() * W * A;
+    rhs += A.transpose() * W * f.offset_w;
   }
   const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(N);
   if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 1e-12).all()) return false;
@@ -57,24 +71,23 @@ bool FixConsensus::fitLine(const std::vector<int>& idx, TimeNs t_ref, Eigen::Mat
   return ab->allFinite() && cov->allFinite();
 }
 
-std::vector<int> FixConsensus::inliersOf(const Eigen::Vector3d& a, const Eigen::Vector3d& b, TimeNs t_ref) const {
-  std::vector<int> in;
+std::vector<int> FixConsensus::inliersOf(const Information& in, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                         TimeNs t_ref) const {
+  std::vector<int> idx;
   for (std::size_t k = 0; k < fixes_.size(); ++k) {
+    if (!in.valid[k]) continue;
     const Fix& f = fixes_[k];
     const Eigen::Vector3d r = f.offset_w - a - b * nsToSeconds(f.t_ns - t_ref);
-    if (r.dot(f.info_w * r) <= kInlierChi2) in.push_back(static_cast<int>(k));
+    if (r.dot(in.info_w[k] * r) <= kInlierChi2) idx.push_back(static_cast<int>(k));
   }
-  return in;
+  return idx;
 }
 
 std::optional<Consensus> FixConsensus::find(TimeNs t_ns, const Eigen::Matrix3d& P_pp,
                                             const Eigen::Matrix3d& P_vv) const {
   const int n = static_cast<int>(fixes_.size());
   if (!enabled() || n < options_.min_fixes) return std::nullopt;
-  for (const Fix& f : fixes_) {
-    f.info_w = (f.cov_w + modelCovariance(nsToSeconds(t_ns - f.t_ns))).inverse();
-    if (!f.info_w.allFinite()) f.info_w.setZero();
-  }
+  const Information in = information(t_ns);
   // Fixes that agree with the state as it is (offset zero within fix + state covariance).
   int agree = 0;
   for (const Fix& f : fixes_) {
@@ -88,21 +101,24 @@ std::optional<Consensus> FixConsensus::find(TimeNs t_ns, const Eigen::Matrix3d& 
     for (int j = i + 1; j < n; ++j) {
       const Fix& fi = fixes_[static_cast<std::size_t>(i)];
       const Fix& fj = fixes_[static_cast<std::size_t>(j)];
-      if (fj.t_ns - fi.t_ns < min_pair_ns) continue;
+      if (fj.t_ns - fi.t_ns < min_pair_ns || !in.valid[static_cast<std::size_t>(i)] ||
+          !in.valid[static_cast<std::size_t>(j)]) {
+        continue;
+      }
       const Eigen::Vector3d b = (fj.offset_w - fi.offset_w) / nsToSeconds(fj.t_ns - fi.t_ns);
       const Eigen::Vector3d a = fj.offset_w - b * nsToSeconds(fj.t_ns - t_ns);
-      std::vector<int> in = inliersOf(a, b, t_ns);
-      if (in.size() > best.size()) best.swap(in);
+      std::vector<int> idx = inliersOf(in, a, b, t_ns);
+      if (idx.size() > best.size()) best.swap(idx);
     }
   }
   if (static_cast<int>(best.size()) < options_.min_fixes || static_cast<int>(best.size()) <= agree) return std::nullopt;
   Eigen::Matrix<double, 6, 1> ab;
   Eigen::Matrix<double, 6, 6> cov;
-  if (!fitLine(best, t_ns, &ab, &cov)) return std::nullopt;
+  if (!fitLine(in, best, t_ns, &ab, &cov)) return std::nullopt;
   // One refinement: the refit line's own inliers.
-  std::vector<int> refit = inliersOf(ab.head<3>(), ab.tail<3>(), t_ns);
+  std::vector<int> refit = inliersOf(in, ab.head<3>(), ab.tail<3>(), t_ns);
   if (static_cast<int>(refit.size()) >= options_.min_fixes && refit.size() >= best.size() &&
-      fitLine(refit, t_ns, &ab, &cov)) {
+      fitLine(in, refit, t_ns, &ab, &cov)) {
     best.swap(refit);
   }
   Consensus c;
@@ -111,7 +127,7 @@ std::optional<Consensus> FixConsensus::find(TimeNs t_ns, const Eigen::Matrix3d& 
   for (const int i : best) {
     const Fix& f = fixes_[static_cast<std::size_t>(i)];
     const Eigen::Vector3d r = f.offset_w - ab.head<3>() - ab.tail<3>() * nsToSeconds(f.t_ns - t_ns);
-    sum_chi2 += r.dot(f.info_w * r);
+    sum_chi2 += r.dot(in.info_w[static_cast<std::size_t>(i)] * r);
   }
   c.receiver_scale = std::max(1.0, sum_chi2 / std::max(1.0, 3.0 * c.inliers - 6.0));
   c.agree_with_state = agree;

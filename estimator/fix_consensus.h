@@ -30,6 +30,7 @@
 #include <Eigen/Core>
 #include <deque>
 #include <optional>
+#include <vector>
 
 #include "rtfgo/time.h"
 
@@ -73,19 +74,28 @@ class FixConsensus {
   std::size_t size() const { return fixes_.size(); }
 
   static constexpr double kInlierChi2 = 16.27;   // chi^2(3, 0.999)
-  static constexpr int kMaxFixes = 64;           // memory bound (a 64 Hz receiver keeps 1 s)
+  // Memory and time bound (RANSAC over pairs is cubic): a receiver faster than
+  // kMaxFixes / window_s (about 2 Hz at 30 s) keeps a shorter window.
+  static constexpr int kMaxFixes = 64;
 
  private:
   struct Fix {
     TimeNs t_ns;
     Eigen::Vector3d offset_w;
     Eigen::Matrix3d cov_w;
-    mutable Eigen::Matrix3d info_w;  // (cov_w + the model's misfit at the age of the query)⁻¹, set by find()
   };
+  // (cov_w + the model's misfit at the age t_ns − t) ⁻¹ of every fix; a fix whose
+  // matrix cannot be inverted gets none and takes no part (valid[k] = false).
+  struct Information {
+    std::vector<Eigen::Matrix3d> info_w;
+    std::vector<bool> valid;
+  };
+  Information information(TimeNs t_ns) const;
   // Weighted line fit o = a + b (t − t_ref) over `idx`; false if singular.
-  bool fitLine(const std::vector<int>& idx, TimeNs t_ref, Eigen::Matrix<double, 6, 1>* ab,
+  bool fitLine(const Information& in, const std::vector<int>& idx, TimeNs t_ref, Eigen::Matrix<double, 6, 1>* ab,
                Eigen::Matrix<double, 6, 6>* cov) const;
-  std::vector<int> inliersOf(const Eigen::Vector3d& a, const Eigen::Vector3d& b, TimeNs t_ref) const;
+  std::vector<int> inliersOf(const Information& in, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             TimeNs t_ref) const;
 
   ConsensusOptions options_;
   std::deque<Fix> fixes_;

@@ -91,7 +91,8 @@ std::optional<InitResult> Initializer::addFix(const InitFix& fix, const ImuBuffe
     // ... also along the fix's own error ellipse (chi^2(3, 0.999)): one blunder among
     // three fixes bends the line by a third of its size, which a test on the trace of a
     // flat (2 m horizontal, 5 m vertical) ellipse lets through.
-    if (res.dot(f.cov_w_m2.ldlt().solve(res)) > kBlunderChi2) return std::nullopt;
+    const Eigen::LLT<Eigen::Matrix3d> llt(f.cov_w_m2);
+    if (llt.info() != Eigen::Success || res.dot(llt.solve(res)) > kBlunderChi2) return std::nullopt;
   }
   if (fix.has_velocity) v_w = fix.v_w;
   const double speed = v_w.head<2>().norm();

@@ -344,13 +344,10 @@ TEST(EstimatorSim, AnOptimisticReceiverIsDownWeighted) {
 namespace rtfgo {
 namespace {
 
-// The simulator can put the Earth rate into the gyro: uncompensated, its horizontal
-// part tilts the attitude (gravity leaks into the horizontal, error ~ g ω t³ / 6, ~3 m
-// after 30 s); with earth_rotation on the estimator removes it.
 // A 50 s GNSS outage (longer than reanchor_outage_s): the dead-reckoned velocity and
 // heading are no reference afterwards, so the session starts cold at the first fixes
 // instead of re-anchoring one fix onto them; it is back within a few seconds and on
-// the truth, and no estimate claims a solution during the cold start.
+// the truth.
 TEST(EstimatorSim, ALongOutageEndsInAColdStart) {
   sim::SimOptions so = urbanDrive(21, 150.0);
   so.outages_s = {{50.0, 100.0}};
@@ -377,6 +374,9 @@ TEST(EstimatorSim, ALongOutageEndsInAColdStart) {
   EXPECT_LT(max_err, 8.0);
 }
 
+// The simulator can put the Earth rate into the gyro: uncompensated, its horizontal
+// part tilts the attitude (gravity leaks into the horizontal, error ~ g ω t³ / 6, ~3 m
+// after 30 s); with earth_rotation on the estimator removes it.
 TEST(EstimatorSim, EarthRotationCompensation) {
   sim::SimOptions so;
   so.motion = sim::Motion::kFigureEight;

@@ -4,6 +4,7 @@
 // unless the output keeps the receiver's share (output_consider_gnss_error).
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 
 #include "rtfgo/estimator.h"
@@ -105,7 +106,7 @@ TEST(GnssIntegrity, DegradedWhileFixesDisagreeAndProtectionLevelsBoundTheError) 
   auto est = Estimator::create(o);
   ASSERT_TRUE(est.ok());
   std::size_t g = 0;
-  int degraded_in = 0, degraded_out = 0, checked = 0;
+  int degraded_in = 0, degraded_out = 0, degraded_before = 0, checked = 0;
   const TimeNs hold = secondsToNs(EstimateIntegrity::kDegradedHold_s);
   for (const ImuSample& s : d.imu) {
     ASSERT_TRUE(est.value()->addImu(s).ok());
@@ -117,9 +118,11 @@ TEST(GnssIntegrity, DegradedWhileFixesDisagreeAndProtectionLevelsBoundTheError) 
       const bool in = e.t_ns >= jump_a && e.t_ns < jump_b;
       if (in && e.integrity.degraded) ++degraded_in;
       if (e.t_ns > jump_b + hold && e.integrity.degraded) ++degraded_out;
+      if (e.t_ns < jump_a && e.integrity.degraded) ++degraded_before;
       const Eigen::Matrix3d& P = e.cov_p_m2;
-      EXPECT_GE(e.integrity.protection_v_m, 5.33 * std::sqrt(P(2, 2)) - 1e-9);
-      EXPECT_GE(e.integrity.protection_h_m, 6.0 * std::sqrt(std::max(P(0, 0), P(1, 1))) - 1e-9);
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(P.topLeftCorner<2, 2>());
+      EXPECT_NEAR(e.integrity.protection_v_m, 5.33 * std::sqrt(P(2, 2)), 1e-9);
+      EXPECT_NEAR(e.integrity.protection_h_m, 6.0 * std::sqrt(eig.eigenvalues().maxCoeff()), 1e-6);
       const Eigen::Vector3d err = d.frame.toEnu(e.lat_deg, e.lon_deg, e.h_m) - d.truthAt(e.t_ns).p_w_b;
       if (!in) {
         EXPECT_LT(err.head<2>().norm(), e.integrity.protection_h_m) << nsToSeconds(e.t_ns - t0);
@@ -128,8 +131,19 @@ TEST(GnssIntegrity, DegradedWhileFixesDisagreeAndProtectionLevelsBoundTheError) 
       }
     }
   }
+  // The states released later (final) carry the flag of their own time, not of the
+  // release: none before the jump, some inside it.
+  est.value()->finish();
+  int final_before = 0, final_in = 0;
+  for (const Estimate& e : est.value()->finalStates()) {
+    if (e.t_ns < jump_a && e.integrity.degraded) ++final_before;
+    if (e.t_ns >= jump_a && e.t_ns < jump_b && e.integrity.degraded) ++final_in;
+  }
+  EXPECT_EQ(final_before, 0);
+  EXPECT_GE(final_in, 4);
   EXPECT_GE(degraded_in, 4);   // the jumped fixes are disputed as they come
   EXPECT_EQ(degraded_out, 0);  // and the flag clears once the fixes agree again
+  EXPECT_EQ(degraded_before, 0);  // the clean drive before the jump is not flagged
   EXPECT_GT(checked, 80);
 }
 
