@@ -1,7 +1,10 @@
 // The server against its written contract, proto/openapi.json: every response
 // of a scripted session (success and error paths) must have a status listed
 // for its operation and a body valid against the listed schema (a small
-// validator: type, nullable, required, properties, items, enum, min/maxItems).
+// validator: type, nullable, allOf, required, properties, items, enum,
+// min/maxItems), each body under the media type of its Content-Type (csv, pos
+// and geojson trajectories included); and the document's own rules that
+// redocly lint checks in CI (.ci/run) and that a code generator relies on.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -12,6 +15,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <regex>
 
 #include "server/http_server.h"
@@ -45,6 +49,12 @@ class Validator {
     const json& s = resolve(schema_in);
     if (!s.is_object()) return at + ": unresolved schema " + schema_in.dump();
     if (v.is_null() && (nullable || s.value("nullable", false))) return "";
+    if (s.contains("allOf")) {
+      for (const json& sub : s["allOf"]) {
+        std::string e = check(v, sub, at);
+        if (!e.empty()) return e;
+      }
+    }
     const std::string type = s.value("type", "");
     auto fail = [&](const std::string& m) { return at + ": " + m; };
     if (type == "object" && !v.is_object()) return fail("not an object");
@@ -107,9 +117,16 @@ class ContractClient {
     ++checked;
     const json& resp = (*op)["responses"][code];
     if (!resp.contains("content")) return;
+    const std::string type = r->get_header_value("Content-Type").substr(0, r->get_header_value("Content-Type").find(';'));
+    ASSERT_TRUE(resp["content"].contains(type)) << method << " " << path << ": media type " << type << " not documented";
+    const json& schema = resp["content"][type]["schema"];
+    if (type.find("json") == std::string::npos) {
+      EXPECT_EQ(schema.value("type", ""), "string") << method << " " << path;
+      return;
+    }
     const json body = json::parse(r->body, nullptr, false);
     ASSERT_FALSE(body.is_discarded()) << r->body;
-    const std::string err = validator_.check(body, resp["content"]["application/json"]["schema"], "body");
+    const std::string err = validator_.check(body, schema, "body");
     EXPECT_EQ(err, "") << method << " " << path;
   }
   httplib::Client& http() { return cli_; }
@@ -173,11 +190,68 @@ TEST(ServerContract, ResponsesMatchOpenApi) {
   c.expect("get", "/v1/sessions/k1/estimate?t=x", h.Get("/v1/sessions/k1/estimate?t=x"), 400);
   c.expect("get", "/v1/sessions/k1/trajectory?kind=realtime", h.Get("/v1/sessions/k1/trajectory?kind=realtime"), 200);
   c.expect("get", "/v1/sessions/k1/trajectory", h.Get("/v1/sessions/k1/trajectory"), 200);
+  for (const char* f : {"json", "csv", "pos", "geojson"}) {
+    const std::string q = std::string("/v1/sessions/k1/trajectory?kind=realtime&format=") + f;
+    c.expect("get", q, h.Get(q), 200);
+  }
   c.expect("get", "/v1/sessions/k1/trajectory?kind=x", h.Get("/v1/sessions/k1/trajectory?kind=x"), 400);
   c.expect("get", "/v1/sessions/zz/trajectory", h.Get("/v1/sessions/zz/trajectory"), 404);
   c.expect("delete", "/v1/sessions/k1", h.Delete("/v1/sessions/k1"), 200);
   c.expect("delete", "/v1/sessions/k1", h.Delete("/v1/sessions/k1"), 404);
   EXPECT_GT(c.checked, 200);
+}
+
+// Every schema node of the document, with its JSON pointer.
+void eachSchemaNode(const json& v, const std::string& at, const std::function<void(const json&, const std::string&)>& f) {
+  if (v.is_object()) {
+    f(v, at);
+    for (const auto& [k, sub] : v.items()) eachSchemaNode(sub, at + "/" + k, f);
+  } else if (v.is_array()) {
+    for (std::size_t i = 0; i < v.size(); ++i) eachSchemaNode(v[i], at + "/" + std::to_string(i), f);
+  }
+}
+
+// What redocly lint found (issue 15, finding 11), checked without npm: path
+// parameters declared, query parameters typed, operations summarized, security
+// optional (the default server has no token), no sibling beside a $ref (ignored
+// in OpenAPI 3.0: nullable went unseen), nanosecond integers int64.
+TEST(ServerContract, DocumentIsCompleteForGenerators) {
+  const json spec = loadContract();
+  ASSERT_FALSE(spec.is_discarded());
+  ASSERT_TRUE(spec.contains("security"));
+  EXPECT_TRUE(std::find(spec["security"].begin(), spec["security"].end(), json::object()) != spec["security"].end())
+      << "security must allow no token: " << spec["security"].dump();
+  for (const auto& [tmpl, item] : spec["paths"].items()) {
+    const bool has_id = tmpl.find("{id}") != std::string::npos;
+    json params = item.value("parameters", json::array());
+    for (const auto& [method, op] : item.items()) {
+      if (method == "parameters") continue;
+      EXPECT_TRUE(op.contains("summary")) << method << " " << tmpl;
+      EXPECT_TRUE(op.contains("operationId")) << method << " " << tmpl;
+      EXPECT_TRUE(op.contains("security") || spec.contains("security")) << method << " " << tmpl;
+      json all = params;
+      for (const json& p : op.value("parameters", json::array())) all.push_back(p);
+      bool id_declared = false;
+      for (const json& p : all) {
+        EXPECT_TRUE(p.contains("schema")) << method << " " << tmpl << " parameter " << p.value("name", "?");
+        if (p.value("in", "") == "path" && p.value("name", "") == "id" && p.value("required", false)) id_declared = true;
+      }
+      EXPECT_EQ(id_declared, has_id) << method << " " << tmpl;
+    }
+  }
+  eachSchemaNode(spec, "#", [](const json& node, const std::string& at) {
+    if (node.contains("$ref")) {
+      EXPECT_EQ(node.size(), 1u) << at << ": siblings beside $ref: " << node.dump();
+    }
+    if (node.contains("properties") && node["properties"].is_object()) {
+      for (const auto& [name, sub] : node["properties"].items()) {
+        const bool ns = name.size() > 3 && name.compare(name.size() - 3, 3, "_ns") == 0;
+        if (ns && sub.is_object() && sub.value("type", "") == "integer") {
+          EXPECT_EQ(sub.value("format", ""), "int64") << at << "/properties/" << name;
+        }
+      }
+    }
+  });
 }
 
 }  // namespace
