@@ -151,12 +151,10 @@ void DdsAdapter::takeRequests() {
 // answered with one SessionReply carrying the HTTP-equivalent status; a
 // repeated request id of the same client gets the cached reply again.
 void DdsAdapter::answer(const rtfgo_dds_SessionRequest& req) {
-  constexpr std::size_t kMaxClients = 4096;  // bound of the reply cache
-  const auto hit = replies_.find(req.client_id);
-  if (hit == replies_.end() || hit->second.request_id != req.request_id) {
-    if (replies_.size() >= kMaxClients) replies_.clear();
-    CachedReply& c = replies_[req.client_id];
-    c = CachedReply{};
+  CachedReply* hit = replies_.find(req.client_id);
+  if (hit == nullptr || hit->request_id != req.request_id) {
+    CachedReply& c = replies_.insert(req.client_id);
+    hit = &c;
     c.request_id = req.request_id;
     std::optional<ServiceError> err;
     const std::string op = req.op, vid = req.vehicle_id;
@@ -197,7 +195,7 @@ void DdsAdapter::answer(const rtfgo_dds_SessionRequest& req) {
       c.estimates.clear();
     }
   }
-  CachedReply& c = replies_[req.client_id];
+  CachedReply& c = *hit;
   rtfgo_dds_SessionReply rep;
   std::memset(&rep, 0, sizeof rep);
   copyString(rep.client_id, req.client_id);

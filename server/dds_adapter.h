@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "proto/dds_wire.h"
+#include "server/reply_cache.h"
 #include "server/service.h"
 
 namespace rtfgo::server {
@@ -82,14 +83,15 @@ class DdsAdapter {
   dds_entity_t imu_reader_ = 0, gnss_reader_ = 0, request_reader_ = 0, imu_cond_ = 0, gnss_cond_ = 0, request_cond_ = 0;
   dds_entity_t current_writer_ = 0, smoothed_writer_ = 0, ack_writer_ = 0, reply_writer_ = 0;
   // The last reply per client id: a re-sent request (same id) is answered
-  // again from here instead of being applied twice. Reader thread only.
+  // again from here instead of being applied twice; at most 4096 clients, the
+  // least recently used evicted first. Reader thread only.
   struct CachedReply {
     std::uint64_t request_id = 0;
     int status = 0;
     std::string error_code, message;
     std::vector<rtfgo_dds_Estimate> estimates;
   };
-  std::map<std::string, CachedReply> replies_;
+  ReplyCache<CachedReply> replies_{4096};
   bool on_receive_ = false;  // ingest from the listener (config.dds_ingest_on_receive)
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> received_{0};
