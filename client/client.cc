@@ -36,7 +36,11 @@ bool parseDdsUrl(const std::string& url, int* domain) {
 }
 }  // namespace
 
-class Client::Impl {
+// Shared by the Client and its threads: a thread running a callback keeps the
+// Impl alive until it has returned from its loop, so destroying the Client
+// from inside its own callback frees nothing that thread still uses (the Impl
+// then dies on that thread, after its loop ended).
+class Client::Impl : public std::enable_shared_from_this<Client::Impl> {
  public:
   Impl(const std::string& url, ClientOptions o) : url_(url), options_(std::move(o)) {
     int domain = 0;
@@ -96,12 +100,14 @@ class Client::Impl {
     std::lock_guard<std::mutex> l(subs_mu_);
     sub->id = ++last_sub_id_;
     subs_[sub->id] = sub;
-    if (kind_ == TransportKind::kDds && !dispatcher_.joinable()) dispatcher_ = std::thread([this] { dispatchLoop(); });
+    if (kind_ == TransportKind::kDds && !dispatcher_.joinable()) {
+      dispatcher_ = std::thread([self = shared_from_this()] { self->dispatchLoop(); });
+    }
     if (kind_ == TransportKind::kHttp && !poller_.joinable()) {
       ClientOptions po = options_;
       po.max_attempts = 1;  // the next poll is the retry
       poll_transport_ = client_internal::makeHttpTransport(url_, po);
-      poller_ = std::thread([this] { pollLoop(); });
+      poller_ = std::thread([self = shared_from_this()] { self->pollLoop(); });
     }
     return sub->id;
   }
@@ -133,12 +139,14 @@ class Client::Impl {
   }
 
   // From inside a callback the calling thread cannot join itself: it ends
-  // after the callback returns, and the destructor joins it.
+  // after the callback returns (stop_ is set). The destructor runs on that
+  // thread only when the thread's own reference was the last one, i.e. after
+  // its loop returned: detaching it then leaves nothing of the Impl in use.
   void joinThreads(bool destructor) {
     for (std::thread* t : {&dispatcher_, &poller_}) {
       if (!t->joinable()) continue;
       if (t->get_id() != std::this_thread::get_id()) t->join();
-      else if (destructor) t->detach();  // the client destroyed from its own callback: nothing left to join
+      else if (destructor) t->detach();
     }
   }
 
@@ -248,8 +256,12 @@ class Client::Impl {
   std::thread dispatcher_, poller_;
 };
 
-Client::Client(const std::string& url, ClientOptions options) : impl_(std::make_unique<Impl>(url, std::move(options))) {}
-Client::~Client() = default;
+Client::Client(const std::string& url, ClientOptions options) : impl_(std::make_shared<Impl>(url, std::move(options))) {}
+// Stops the threads first (they hold the Impl too); from inside a callback the
+// calling thread finishes its round on the still living Impl and frees it.
+Client::~Client() {
+  if (impl_) impl_->shutdown();
+}
 
 Status Client::createSession(const std::string& vehicle_id, const std::string& options_json) {
   if (Status s = impl_->usable(); !s.ok()) return s;

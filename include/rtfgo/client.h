@@ -138,7 +138,7 @@ class Client {
 
  private:
   class Impl;
-  std::unique_ptr<Impl> impl_;
+  std::shared_ptr<Impl> impl_;  // shared with the client's threads (destruction from a callback)
 };
 
 }  // namespace rtfgo
