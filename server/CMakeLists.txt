@@ -6,7 +6,7 @@ find_package(Threads REQUIRED)
 
 set(RTFGO_SERVER_CORE_SOURCES
   server_config.cc session.cc worker_pool.cc session_manager.cc metrics.cc service.cc service_ingest.cc)
-foreach(opt json_codec.cc json_codec_parse.cc json_limits.cc http_request_checks.cc http_server.cc)
+foreach(opt json_codec.cc json_codec_parse.cc json_limits.cc http_request_checks.cc http_connection.cc http_server.cc)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${opt})
     list(APPEND RTFGO_SERVER_CORE_SOURCES ${opt})
   endif()

@@ -6,6 +6,9 @@
 
 #include "server/http_server.h"
 
+#include <cerrno>
+#include <cstdlib>
+
 #include <strings.h>
 #include <sys/socket.h>
 
@@ -15,6 +18,7 @@
 
 #include "server/auth.h"
 #include "server/clock.h"
+#include "server/http_connection.h"
 #include "server/http_request_checks.h"
 #include "server/json_codec.h"
 
@@ -55,24 +59,58 @@ bool jsonBody(Service* svc, const httplib::Request& req, httplib::Response& res)
 
 bool hasBodyMethod(const std::string& method) { return method == "POST" || method == "PUT" || method == "PATCH"; }
 
+ConnectionLimits limits(const ServerConfig& c) {
+  ConnectionLimits l;
+  l.header_timeout_s = c.http_header_timeout_s;
+  l.read_timeout_s = c.http_read_timeout_s;
+  l.write_timeout_s = c.http_write_timeout_s;
+  l.keep_alive_s = c.http_keep_alive_s;
+  return l;
+}
+
+// A Content-Length that is not a plain decimal number (httplib would read it
+// as 0 and the body as the next request).
+bool badLength(const std::string& v) { return v.empty() || v.find_first_not_of("0123456789") != std::string::npos; }
+
+bool lengthBeyond(const std::string& v, std::size_t max) {
+  errno = 0;
+  const unsigned long long n = std::strtoull(v.c_str(), nullptr, 10);
+  return errno == ERANGE || n > max;
+}
+
+// The health listener: /healthz and /readyz only, on threads of their own.
+void healthRoutes(httplib::Server* h, Service* svc) {
+  h->Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
+    res.set_content("{\"status\":\"ok\"}", kJson);
+  });
+  h->Get("/readyz", [svc](const httplib::Request&, httplib::Response& res) {
+    const bool ready = svc->ready();
+    res.status = ready ? 200 : 503;
+    res.set_content(ready ? "{\"status\":\"ready\"}" : "{\"status\":\"shutting_down\"}", kJson);
+  });
+  h->set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
+    GuardedHttpServer::headersDone();
+    // Nothing here takes a body: never read one.
+    if (req.method != "GET" && req.method != "HEAD") {
+      GuardedHttpServer::closeAfterResponse();
+      res.status = 404;
+      res.set_content(json_codec::errorJson(makeError(ErrorKind::kNotFound, "the health listener serves GET /healthz and /readyz only")), kJson);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
+}
+
 }  // namespace
 
-HttpServer::HttpServer(Service* service) : service_(service), http_(std::make_unique<httplib::Server>()) {
+HttpServer::HttpServer(Service* service)
+    : service_(service), http_(std::make_unique<GuardedHttpServer>(limits(service->config()))) {
   const ServerConfig& c = service_->config();
   const int threads = c.http_threads;
   http_->new_task_queue = [threads] { return new httplib::ThreadPool(static_cast<std::size_t>(threads)); };
   http_->set_tcp_nodelay(true);
   http_->set_payload_max_length(c.max_payload_bytes);
-  auto split = [](double s, time_t* sec, time_t* usec) {
-    *sec = static_cast<time_t>(s);
-    *usec = static_cast<time_t>((s - static_cast<double>(*sec)) * 1e6);
-  };
-  time_t sec = 0, usec = 0;
-  split(c.http_read_timeout_s, &sec, &usec);
-  http_->set_read_timeout(sec, usec);
-  split(c.http_write_timeout_s, &sec, &usec);
-  http_->set_write_timeout(sec, usec);
-  http_->set_keep_alive_timeout(static_cast<time_t>(std::ceil(c.http_keep_alive_s)));
+  // Timeouts and keep-alive: GuardedHttpServer's connection loop (limits above).
   http_->set_keep_alive_max_count(1000000);
   // cpp-httplib (Debian's compiled 0.11.4) listens with a backlog of 5: a few
   // hundred vehicles connecting at once overflow it (dropped SYNs retried after
@@ -100,6 +138,20 @@ Result<int> HttpServer::start(int port) {
   if (listen_fd_ >= 0) (void)::listen(listen_fd_, 1024);
   thread_ = std::thread([this] { http_->listen_after_bind(); });
   while (!http_->is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const int hp = service_->config().health_port;
+  if (hp >= 0) {
+    health_ = std::make_unique<GuardedHttpServer>(limits(service_->config()));
+    health_->new_task_queue = [] { return new httplib::ThreadPool(2); };
+    health_->set_keep_alive_max_count(1000000);
+    healthRoutes(health_.get(), service_);
+    health_port_ = hp == 0 ? health_->bind_to_any_port(host) : (health_->bind_to_port(host, hp) ? hp : -1);
+    if (health_port_ < 0) {
+      stop();
+      return Status(StatusCode::kIoError, "cannot bind the health listener to " + host + ":" + std::to_string(hp));
+    }
+    health_thread_ = std::thread([this] { health_->listen_after_bind(); });
+    while (!health_->is_running()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   return port_;
 }
 
@@ -108,27 +160,55 @@ void HttpServer::stop() {
     http_->stop();  // closes the listener; the pool finishes in-flight requests
     thread_.join();
   }
+  if (health_thread_.joinable()) {
+    health_->stop();
+    health_thread_.join();
+  }
 }
 
 void HttpServer::routes() {
   Service* svc = service_;
   const std::string token = svc->config().auth_token;
 
-  http_->set_pre_routing_handler([svc, token](const httplib::Request& req, httplib::Response& res) {
+  const std::size_t max_body = svc->config().max_payload_bytes;
+  http_->set_pre_routing_handler([svc, token, max_body](const httplib::Request& req, httplib::Response& res) {
+    GuardedHttpServer::headersDone();
+    const bool chunked = strcasecmp(req.get_header_value("Transfer-Encoding").c_str(), "chunked") == 0;
+    // httplib checks max_payload_bytes against Content-Length only and reads a
+    // chunked body whole: cap what it may read of one (chunk framing included);
+    // past it the read fails and the error handler answers 413.
+    if (chunked) GuardedHttpServer::limitBody(max_body);
     // httplib reads a body without a length until the peer closes or the read
     // timeout passes (5 s of a thread): refuse it before reading. The unread
     // body would be taken as the next request: close the connection.
-    if (hasBodyMethod(req.method) && !req.has_header("Content-Length") &&
-        strcasecmp(req.get_header_value("Transfer-Encoding").c_str(), "chunked") != 0) {
-      res.set_header("Connection", "close");
+    if (hasBodyMethod(req.method) && !req.has_header("Content-Length") && !chunked) {
+      GuardedHttpServer::closeAfterResponse();
       fail(svc, res, makeError(ErrorKind::kLengthRequired, "a body needs Content-Length (or chunked encoding)",
                                "Content-Length"));
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // Too large by its Content-Length: answered before reading it (httplib
+    // would read and discard all of it first), the connection closed.
+    const std::string length = req.get_header_value("Content-Length");
+    if (!chunked && req.has_header("Content-Length") && (badLength(length) || lengthBeyond(length, max_body))) {
+      GuardedHttpServer::closeAfterResponse();
+      if (badLength(length)) {
+        fail(svc, res, makeError(ErrorKind::kBadRequest, "Content-Length is not a decimal number", "Content-Length"));
+      } else {
+        fail(svc, res, makeError(ErrorKind::kPayloadTooLarge,
+                                 "body larger than max_payload_bytes (" + std::to_string(max_body) + ")",
+                                 "Content-Length"));
+      }
       return httplib::Server::HandlerResponse::Handled;
     }
     if (token.empty() || req.path == "/healthz" || req.path == "/readyz") {
       return httplib::Server::HandlerResponse::Unhandled;
     }
     if (!bearerTokenMatches(req.get_header_value("Authorization"), token)) {
+      // Answered without reading the body: it would be parsed as the next request.
+      if (chunked || length.find_first_not_of('0') != std::string::npos) {
+        GuardedHttpServer::closeAfterResponse();
+      }
       res.set_header("WWW-Authenticate", "Bearer");
       fail(svc, res, makeError(ErrorKind::kUnauthorized, "missing or wrong bearer token", "Authorization"));
       return httplib::Server::HandlerResponse::Handled;
@@ -140,13 +220,17 @@ void HttpServer::routes() {
   http_->set_error_handler(
       httplib::Server::HandlerWithResponse([svc](const httplib::Request&, httplib::Response& res) {
         if (!res.body.empty()) return httplib::Server::HandlerResponse::Unhandled;
+        // httplib saw the chunked body's read fail (400): it hit the cap.
+        if (GuardedHttpServer::bodyOverLimit()) res.status = 413;
         ErrorKind k = ErrorKind::kBadRequest;
         if (res.status == 404) k = ErrorKind::kNotFound;
         if (res.status == 405) k = ErrorKind::kMethodNotAllowed;
         if (res.status == 413) k = ErrorKind::kPayloadTooLarge;
         if (res.status >= 500) k = ErrorKind::kInternal;
         svc->metrics().countError(k);
-        ServiceError e = makeError(k, res.status == 404 ? "no such route" : "request rejected by the HTTP layer");
+        std::string why = res.status == 404 ? "no such route" : "request rejected by the HTTP layer";
+        if (k == ErrorKind::kPayloadTooLarge) why = "body larger than max_payload_bytes";
+        ServiceError e = makeError(k, why);
         const int status = res.status;
         res.set_content(json_codec::errorJson(e), kJson);
         res.status = status;

@@ -151,6 +151,10 @@ int main(int argc, char** argv) {
     logger.log(rtfgo::server::LogLevel::kInfo, "http_listening", "",
                {{"host", config.http_host}, {"port", port.value()}});
     std::printf("listening http://%s:%d\n", config.http_host.c_str(), port.value());
+    if (http->healthPort() >= 0) {
+      logger.log(rtfgo::server::LogLevel::kInfo, "health_listening", "",
+                 {{"host", config.http_host}, {"port", http->healthPort()}});
+    }
     std::fflush(stdout);
   }
 #ifdef RTFGO_HAVE_DDS

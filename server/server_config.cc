@@ -29,6 +29,8 @@ std::vector<Field> fields(ServerConfig& c) {
           {"http_read_timeout_s", &c.http_read_timeout_s},
           {"http_write_timeout_s", &c.http_write_timeout_s},
           {"http_keep_alive_s", &c.http_keep_alive_s},
+          {"http_header_timeout_s", &c.http_header_timeout_s},
+          {"health_port", &c.health_port},
           {"auth_token", &c.auth_token},
           {"dds", &c.dds},
           {"dds_domain", &c.dds_domain},
@@ -91,7 +93,8 @@ Status ServerConfig::validate() const {
   if (http_port < 0 || http_port > 65535) return bad("http_port must be in [0, 65535]");
   if (http_threads < 1 || http_threads > 4096) return bad("http_threads must be in [1, 4096]");
   if (max_payload_bytes < 1024) return bad("max_payload_bytes must be >= 1024");
-  for (double t : {http_read_timeout_s, http_write_timeout_s, http_keep_alive_s}) {
+  if (health_port < -1 || health_port > 65535) return bad("health_port must be -1 (none) or in [0, 65535]");
+  for (double t : {http_read_timeout_s, http_write_timeout_s, http_keep_alive_s, http_header_timeout_s}) {
     if (!(t > 0.0 && t <= 3600.0)) return bad("http timeouts must be in (0, 3600] s");
   }
   if (dds_domain < 0 || dds_domain > 232) return bad("dds_domain must be in [0, 232]");

@@ -23,6 +23,13 @@ struct ServerConfig {
   double http_read_timeout_s = 5.0;        // socket read timeout, s
   double http_write_timeout_s = 5.0;       // socket write timeout, s
   double http_keep_alive_s = 10.0;         // idle keep-alive connection timeout, s
+  // Whole request line + headers must arrive within this, from the request's
+  // first byte (a new connection's: from the accept): trickling clients are
+  // dropped instead of holding an HTTP thread for good, s.
+  double http_header_timeout_s = 5.0;
+  // Separate listener answering only /healthz and /readyz on threads of its
+  // own (probes answered while every HTTP thread is held); -1 = none, 0 = any free port.
+  int health_port = -1;
   std::string auth_token;                  // "" = no auth; else require "Authorization: Bearer <token>"
 
   // --- DDS adapter (Cyclone DDS) ---
