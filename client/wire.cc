@@ -70,6 +70,13 @@ Result<Estimate> estimateFrom(const json& j) {
   e.cov_p_m2 = covFromSd(vec3(j, "sd_p_enu_m"));
   e.cov_v_m2ps2 = covFromSd(vec3(j, "sd_v_enu_mps"));
   e.cov_theta_rad2 = covFromSd(vec3(j, "sd_theta_rad"));
+  // integrity is null without a state: then the defaults (nominal, 0 m) stay, as
+  // over DDS. A null protection level inside the object is an infinite one.
+  if (const auto g = j.find("integrity"); g != j.end() && g->is_object()) {
+    e.integrity.degraded = str(*g, "status") == "degraded";
+    e.integrity.protection_h_m = num(*g, "protection_h_m", INFINITY);
+    e.integrity.protection_v_m = num(*g, "protection_v_m", INFINITY);
+  }
   if (const auto l = j.find("latency"); l != j.end() && l->is_object()) {
     EstimateLatency& t = e.latency;
     t.measurement_t_ns = integer(*l, "measurement_t_ns");

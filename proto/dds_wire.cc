@@ -247,6 +247,15 @@ rtfgo_dds_Estimate toDds(const Estimate& e, const std::string& vehicle_id, std::
   m.latency.lag_s = e.latency.lag_s;
   m.latency.refined_epochs = e.latency.refined_epochs;
   m.latency.since_last_fix_s = e.latency.since_last_fix_s;
+  // As HTTP's null integrity object: no state behind it (initializing, or
+  // no_solution with a zero covariance), no integrity ("", 0 m).
+  const bool solved = e.status != EstimateStatus::kInitializing &&
+                      !(e.status == EstimateStatus::kNoSolution && e.cov_p_m2.isZero(0.0));
+  if (solved) {
+    copyString(m.integrity, e.integrity.degraded ? "degraded" : "nominal");
+    m.protection_h_m = e.integrity.protection_h_m;
+    m.protection_v_m = e.integrity.protection_v_m;
+  }
   return m;
 }
 
@@ -273,6 +282,10 @@ Estimate fromDds(const rtfgo_dds_Estimate& m) {
   e.latency.lag_s = m.latency.lag_s;
   e.latency.refined_epochs = m.latency.refined_epochs;
   e.latency.since_last_fix_s = m.latency.since_last_fix_s;
+  // Anything but "degraded" (also a peer without the field) reads as nominal.
+  e.integrity.degraded = std::strcmp(m.integrity, "degraded") == 0;
+  e.integrity.protection_h_m = m.protection_h_m;
+  e.integrity.protection_v_m = m.protection_v_m;
   return e;
 }
 

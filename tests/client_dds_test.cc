@@ -22,6 +22,7 @@
 #include "tests/support/wait.h"
 #include "tests/support/netns.h"
 #include "io/config_json.h"
+#include "proto/dds_wire.h"
 #include "rtfgo/client.h"
 #include "server/dds_adapter.h"
 #include "server/test_http_server.h"
@@ -76,10 +77,47 @@ void expectSame(const std::vector<Estimate>& ref, const std::vector<Estimate>& g
     EXPECT_LT((got[i].v_w - ref[i].v_w).norm(), tol) << what << " " << i;
     EXPECT_LT(got[i].q_w_b.angularDistance(ref[i].q_w_b), tol) << what << " " << i;
     EXPECT_NEAR(std::sqrt(got[i].cov_p_m2(0, 0)), std::sqrt(ref[i].cov_p_m2(0, 0)), tol) << what << " " << i;
+    // Integrity arrives as the estimator made it, whichever transport carried it.
+    EXPECT_EQ(got[i].integrity.degraded, ref[i].integrity.degraded) << what << " " << i;
+    EXPECT_NEAR(got[i].integrity.protection_h_m, ref[i].integrity.protection_h_m, tol) << what << " " << i;
+    EXPECT_NEAR(got[i].integrity.protection_v_m, ref[i].integrity.protection_v_m, tol) << what << " " << i;
+    if (ref[i].status == EstimateStatus::kFused) {
+      EXPECT_GT(ref[i].integrity.protection_h_m, 0.0) << what << " " << i;
+    }
   }
 }
 
 using test::waitFor;
+
+// The IDL estimate carries integrity both ways (no network needed): a degraded
+// estimate stays degraded with its protection levels, and a message without the
+// field (an older peer: all zero) reads as nominal.
+TEST(ClientDds, EstimateWireCarriesIntegrity) {
+  Estimate e;
+  e.status = EstimateStatus::kFused;
+  e.cov_p_m2 = Eigen::Vector3d(4.0, 1.0, 9.0).asDiagonal();
+  e.integrity.degraded = true;
+  e.integrity.protection_h_m = 12.0;
+  e.integrity.protection_v_m = 15.99;
+  const rtfgo_dds_Estimate m = dds_wire::toDds(e, "v", 7);
+  EXPECT_STREQ(m.integrity, "degraded");
+  const Estimate back = dds_wire::fromDds(m);
+  EXPECT_TRUE(back.integrity.degraded);
+  EXPECT_DOUBLE_EQ(back.integrity.protection_h_m, 12.0);
+  EXPECT_DOUBLE_EQ(back.integrity.protection_v_m, 15.99);
+  e.integrity.degraded = false;
+  EXPECT_STREQ(dds_wire::toDds(e, "v", 7).integrity, "nominal");
+  EXPECT_FALSE(dds_wire::fromDds(dds_wire::toDds(e, "v", 7)).integrity.degraded);
+  // No state behind it (as HTTP's null integrity): "" and zero levels.
+  Estimate none;
+  none.status = EstimateStatus::kInitializing;
+  none.integrity.protection_h_m = 3.0;
+  EXPECT_STREQ(dds_wire::toDds(none, "v", 1).integrity, "");
+  EXPECT_EQ(dds_wire::toDds(none, "v", 1).protection_h_m, 0.0);
+  rtfgo_dds_Estimate old;
+  std::memset(&old, 0, sizeof old);
+  EXPECT_FALSE(dds_wire::fromDds(old).integrity.degraded);
+}
 
 TEST(ClientDds, BadUrlOrMissingInterfaceIsAnErrorOfEveryCall) {
   Client bad("dds://999");

@@ -22,6 +22,7 @@
 #include "rtfgo/client.h"
 #include "server/test_http_server.h"
 #include "server/http_server.h"
+#include "server/json_codec.h"
 #include "server/service.h"
 #include "server/test_support.h"
 
@@ -152,6 +153,10 @@ void expectSameTrajectory(const std::vector<Estimate>& ref, const std::vector<Es
     EXPECT_LT((got[i].p_w_b - ref[i].p_w_b).norm(), 1e-6) << i;
     EXPECT_LT((got[i].v_w - ref[i].v_w).norm(), 1e-6) << i;
     EXPECT_LT(got[i].q_w_b.angularDistance(ref[i].q_w_b), 1e-8) << i;
+    EXPECT_EQ(got[i].integrity.degraded, ref[i].integrity.degraded) << i;
+    EXPECT_NEAR(got[i].integrity.protection_h_m, ref[i].integrity.protection_h_m, 1e-6) << i;
+    EXPECT_NEAR(got[i].integrity.protection_v_m, ref[i].integrity.protection_v_m, 1e-6) << i;
+    EXPECT_GT(got[i].integrity.protection_h_m, 0.0) << i;
   }
 }
 
@@ -180,6 +185,47 @@ TEST(ClientHttp, SimulatedStreamGivesTheInProcessEstimates) {
   Result<std::string> pos = c.trajectoryText("sim", TrajectoryKind::kSmoothed, TrajectoryFormat::kPos);
   ASSERT_TRUE(pos.ok());
   EXPECT_EQ(pos->rfind("%", 0), 0u);
+}
+
+// The client reads the server's integrity object (a degraded estimate, whose
+// levels the simulated stream above does not produce) from the server's own
+// codec, and leaves the defaults when the object is null (no state).
+TEST(ClientHttp, EstimateCarriesTheServersIntegrity) {
+  server::EstimateOut degraded;
+  Estimate& e = degraded.estimate;
+  e.t_ns = 1000 * kNsPerS;
+  e.status = EstimateStatus::kPropagating;
+  e.cov_p_m2 = Eigen::Vector3d(4.0, 1.0, 9.0).asDiagonal();
+  e.integrity.degraded = true;
+  e.integrity.protection_h_m = 12.0;
+  e.integrity.protection_v_m = 15.99;
+  server::EstimateOut none;
+  none.estimate.t_ns = 1000 * kNsPerS;
+  none.estimate.status = EstimateStatus::kInitializing;
+  httplib::Server canned;
+  canned.Get("/v1/sessions/deg/estimate", [&](const httplib::Request&, httplib::Response& res) {
+    res.set_content(server::json_codec::estimateJson("deg", degraded), "application/json");
+  });
+  canned.Get("/v1/sessions/none/estimate", [&](const httplib::Request&, httplib::Response& res) {
+    res.set_content(server::json_codec::estimateJson("none", none), "application/json");
+  });
+  const int port = canned.bind_to_any_port("127.0.0.1");
+  std::thread t([&] { canned.listen_after_bind(); });
+  Result<Estimate> got = Status(StatusCode::kInternal, "not asked"), empty = got;
+  {
+    Client c("http://127.0.0.1:" + std::to_string(port), fastRetries());
+    got = c.estimate("deg");
+    empty = c.estimate("none");
+  }  // closed before stop(): stop() need not wait out the keep-alive
+  canned.stop();
+  t.join();
+  ASSERT_TRUE(got.ok()) << got.status().toString();
+  EXPECT_TRUE(got->integrity.degraded);
+  EXPECT_DOUBLE_EQ(got->integrity.protection_h_m, 12.0);
+  EXPECT_DOUBLE_EQ(got->integrity.protection_v_m, 15.99);
+  ASSERT_TRUE(empty.ok()) << empty.status().toString();
+  EXPECT_FALSE(empty->integrity.degraded);
+  EXPECT_EQ(empty->integrity.protection_h_m, 0.0);
 }
 
 // A loopback proxy in front of the server that forwards every request, but
