@@ -90,6 +90,13 @@ Status writeRtklibPos(const std::string& path, const std::vector<Estimate>& esti
     start = nl + 1;
   }
   std::fprintf(f.get(), "%% rtfgo estimates (Q=1:fused,2:propagating,5:initializing; ns=0; age=time since last fix)\n");
+  // The format has no integrity column (an extra column would break RTKLIB's own
+  // readers), so the header says what the sd columns are and where integrity is.
+  std::fprintf(f.get(),
+               "%% sd*: the output covariance, which includes the consider term for the receiver's persistent error "
+               "(output_consider_gnss_error); integrity (degraded flag, HPL = %.1f x horizontal semi-major sd, "
+               "VPL = %.2f x sdu) is in the CSV (integrity,hpl_m,vpl_m), HTTP and DDS outputs\n",
+               EstimateIntegrity::kH, EstimateIntegrity::kV);
   std::fprintf(f.get(), "%% (lat/lon/height=WGS84/ellipsoidal,Q=1:fix,2:float,3:sbas,4:dgps,5:single,6:ppp,ns=# of satellites)\n");
   std::fprintf(f.get(),
                "%%  %-*s  latitude(deg) longitude(deg)  height(m)   Q  ns   sdn(m)   sde(m)   sdu(m)  sdne(m)  "

@@ -74,6 +74,14 @@ TEST(EstimateWriters, PosRereadsWithQualityCovarianceAndVelocity) {
   std::getline(in, second);
   EXPECT_EQ(first, "% run: unit test");
   EXPECT_EQ(second, "% second line");
+  // A header line says what the sd columns hold and where the integrity is.
+  std::string line, sd_note;
+  while (std::getline(in, line) && line.rfind("%", 0) == 0) {
+    if (line.rfind("% sd*:", 0) == 0) sd_note = line;
+  }
+  EXPECT_NE(sd_note.find("consider term"), std::string::npos) << sd_note;
+  EXPECT_NE(sd_note.find("HPL = 6.0 x horizontal semi-major sd"), std::string::npos) << sd_note;
+  EXPECT_NE(sd_note.find("VPL = 5.33 x sdu"), std::string::npos) << sd_note;
 
   ReadReport rep;
   auto r = readRtklibPos(path, &rep);
