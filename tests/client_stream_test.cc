@@ -214,7 +214,10 @@ TEST(ClientStream, CoastDatasetOverHttpScoresLikeReplay) {
                                                                    {"trajectory_outage.png", {1100, 800}},
                                                                    {"error_time.png", {1400, 650}},
                                                                    {"availability_whole.png", {1000, 700}},
-                                                                   {"availability_coast.png", {1000, 700}}};
+                                                                   {"availability_coast.png", {1000, 700}},
+                                                                   {"integrity_gnss.png", {1000, 700}},
+                                                                   {"integrity_realtime.png", {1000, 700}},
+                                                                   {"integrity_smoothed.png", {1000, 700}}};
   ASSERT_EQ(figs->size(), want.size());
   for (const auto& [name, size] : want) {
     const std::string path = tmp + "/plots/" + name;

@@ -13,6 +13,8 @@
 
 #include "tests/support/test_files.h"
 #include "tools/experiments/experiments.h"
+#include "tools/experiments/integrity.h"
+#include "tools/plot/error_vs_sigma.h"
 #include "tools/plot/plot.h"
 #include "tools/plot/png_header.h"
 
@@ -99,7 +101,8 @@ void checkFigures(const std::string& out, const ExperimentReport& r) {
   for (const Section& s : r.datasets[0].sections) figures.insert(s.figures.begin(), s.figures.end());
   for (const char* name : {"error_vs_time.png", "availability_whole.png", "availability_coast.png", "tau_sweep.png",
                            "tau_states_error.png", "tau_states_cost.png", "lag_rmse.png", "lag_time.png",
-                           "propagation_availability.png", "propagation_rmse.png"}) {
+                           "propagation_availability.png", "propagation_rmse.png", "integrity_gnss_only.png",
+                           "integrity_batch.png", "integrity_realtime.png"}) {
     EXPECT_EQ(figures.count(name), 1u) << name;
   }
   const std::string summary = readAll(out + "/summary.md");
@@ -118,8 +121,19 @@ void checkAccuracy(const DatasetReport& d) {
   ASSERT_GE(rmse, 0);
   ASSERT_GE(avail, 0);
   double batch_coast = NAN, rt_coast = NAN;
+  const int misleading = column(*t, "misleading [%]"), hazardous = column(*t, "hazardous [%]"),
+            ratio = column(*t, "median err/sd");
+  ASSERT_GE(misleading, 0);
+  ASSERT_GE(hazardous, 0);
+  ASSERT_GE(ratio, 0);
   for (const auto& row : t->rows) {
     const std::string seg = row[0].text, method = row[1].text;
+    // Every run states a sigma (GNSS-only: the .pos sd columns), except GNSS-only in the coast windows.
+    if (!(seg == "coast" && method == "GNSS-only")) {
+      EXPECT_TRUE(std::isfinite(row[misleading].number)) << seg << " " << method;
+      EXPECT_TRUE(std::isfinite(row[hazardous].number)) << seg << " " << method;
+      EXPECT_GE(row[ratio].number, 0.0) << seg << " " << method;  // GNSS-only: the truth is these RTK fixes
+    }
     ASSERT_TRUE(std::isfinite(row[avail].number));
     EXPECT_GE(row[avail].number, 0.0);
     EXPECT_LE(row[avail].number, 100.0);
@@ -134,6 +148,16 @@ void checkAccuracy(const DatasetReport& d) {
   // the default 4 s cap and scores only the first seconds of each outage).
   const Table* sweep = findTable(d, "propagation_sweep");
   ASSERT_NE(sweep, nullptr);
+  for (const char* id : {"tau_sweep", "lag_sweep", "propagation_sweep", "ablations"}) {
+    const Table* w = findTable(d, id);
+    ASSERT_NE(w, nullptr) << id;
+    const int c = column(*w, "misleading whole [%]");
+    ASSERT_GE(c, 0) << id;
+    EXPECT_GE(column(*w, "misleading coast [%]"), 0) << id;
+    EXPECT_GE(column(*w, "hazardous whole [%]"), 0) << id;
+    EXPECT_GE(column(*w, "median err/sd whole"), 0) << id;
+    for (const auto& row : w->rows) EXPECT_TRUE(std::isfinite(row[c].number)) << id << " " << row[0].text;
+  }
   const int rt_rmse = column(*sweep, "3D RMSE coast [m]");
   ASSERT_GE(rt_rmse, 0);
   ASSERT_FALSE(sweep->rows.empty());
@@ -202,6 +226,61 @@ TEST(Experiments, SmallGridOnTheShippedDatasetIsCompleteAndConsistent) {
   }
   std::error_code ec;
   fs::remove_all(run.out, ec);
+}
+
+// A hand-made track, stationary, every epoch claiming sd (1, 1, 1) m (3D sd √3 m)
+// with a vertical error of 0.5 m (4 epochs), 2 m (2), 4 m (2) and 20 m (2):
+// misleading (NEES = err² > 11.34) 4 of 10, hazardous (> 10 m under a 3D sd below
+// 3.33 m) 2 of 10, median error / sd = 2 / √3 (between the 5th and 6th ratio).
+TEST(Experiments, IntegrityColumnsAndErrorVsSigmaFigureOfAHandMadeTrack) {
+  DatasetTruth truth;
+  truth.segments = {{"whole", {}}};
+  std::vector<eval::EstimatePoint> est;
+  const double err_m[] = {0.5, 2.0, 0.5, 4.0, 20.0, 0.5, 2.0, 4.0, 0.5, 20.0};
+  for (int k = 0; k < 10; ++k) {
+    const TimeNs t = (1'400'000'000LL + k) * kNsPerS;
+    truth.truth.push_back({t, 22.3, 114.2, 10.0});
+    est.push_back({t, 22.3, 114.2, 10.0 + err_m[k], Eigen::Vector3d::Ones()});
+  }
+  const Scored s = score(truth, est);
+  ASSERT_EQ(s.metrics.size(), 1u);
+  std::vector<Cell> row;
+  integrityCells(&s.metrics[0], &row);
+  ASSERT_EQ(row.size(), integrityColumns().size());
+  EXPECT_EQ(integrityColumns(" coast")[0], "misleading coast [%]");
+  EXPECT_NEAR(row[0].number, 40.0, 1e-9);
+  EXPECT_NEAR(row[1].number, 20.0, 1e-9);
+  EXPECT_NEAR(row[2].number, 2.0 / std::sqrt(3.0), 1e-6);
+  std::vector<Cell> none;
+  integrityCells(nullptr, &none);  // a failed run: empty cells
+  EXPECT_FALSE(std::isfinite(none[0].number));
+
+  const plot::Figure f = plot::errorVsSigmaFigure("hand-made", s.errors);
+  EXPECT_TRUE(f.log_x && f.log_y);
+  ASSERT_EQ(f.series.size(), 3u);
+  EXPECT_EQ(f.series[0].style, "points");
+  ASSERT_EQ(f.series[0].x.size(), 10u);
+  for (std::size_t i = 0; i < 10; ++i) {
+    EXPECT_NEAR(f.series[0].x[i], std::sqrt(3.0), 1e-9);
+    EXPECT_NEAR(f.series[0].y[i], err_m[i], 1e-3);
+  }
+  // error = sd and error = 3 sd over a range around the one sigma.
+  EXPECT_EQ(f.series[1].title, "error = sd");
+  EXPECT_EQ(f.series[2].title, "error = 3 sd");
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_DOUBLE_EQ(f.series[1].y[i], f.series[1].x[i]);
+    EXPECT_DOUBLE_EQ(f.series[2].y[i], 3.0 * f.series[2].x[i]);
+  }
+  EXPECT_LT(f.series[1].x[0], std::sqrt(3.0));
+  EXPECT_GT(f.series[1].x[1], std::sqrt(3.0));
+  // Without a claimed sigma there is nothing to draw (the PNG says "no data").
+  for (auto& p : est) p.sd_enu_m.setConstant(NAN);
+  EXPECT_TRUE(plot::errorVsSigmaFigure("none", score(truth, est).errors).series.empty());
+  if (plot::gnuplotAvailable()) {
+    const std::string png = test::tempPath("experiments", "integrity.png");
+    ASSERT_TRUE(plot::renderPng(f, png).ok());
+    EXPECT_TRUE(plot::readPngSize(png).ok());
+  }
 }
 
 TEST(Experiments, BadOptionsAreErrors) {

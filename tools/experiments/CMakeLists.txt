@@ -1,7 +1,7 @@
 # rtfgo-experiments: the analysis of issue 5 (accuracy table, A(theta), tau / lag /
 # propagation sweeps, ablations) over rtfgo::replay, with figures via rtfgo::plot.
 # The engine is a library so tests/experiments_test.cc runs it in-process.
-add_library(rtfgo_experiments suite.cc table.cc runs.cc analyses_accuracy.cc analyses_sweeps.cc
+add_library(rtfgo_experiments suite.cc table.cc runs.cc integrity.cc analyses_accuracy.cc analyses_sweeps.cc
   experiments.cc summary.cc)
 add_library(rtfgo::experiments ALIAS rtfgo_experiments)
 target_include_directories(rtfgo_experiments PUBLIC ${PROJECT_SOURCE_DIR})

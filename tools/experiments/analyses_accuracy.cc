@@ -5,6 +5,8 @@
 #include <cstdio>
 
 #include "tools/experiments/analyses.h"
+#include "tools/experiments/integrity.h"
+#include "tools/plot/error_vs_sigma.h"
 
 namespace rtfgo::experiments {
 
@@ -61,6 +63,7 @@ void metricCells(const eval::SegmentMetrics* m, std::vector<Cell>* row) {
   row->push_back(Cell::num(m ? m->availability_pct : NAN, 1));
   row->push_back(Cell::num(m ? availabilityAt(*m, 5.0) : NAN, 1));
   row->push_back(Cell::num(m ? availabilityAt(*m, 10.0) : NAN, 1));
+  integrityCells(m, row);
 }
 
 // Seconds since the first truth epoch of the 1 Hz grid.
@@ -78,6 +81,7 @@ Section accuracySection(const DatasetRuns& d, const RunCache& cache, FigureSink&
   t.title = d.spec.label + ": 3D RMSE and availability on the 1 Hz truth grid";
   t.columns = {"segment", "method", "3D RMSE [m]", "H RMSE [m]", "V RMSE [m]", "p95 3D [m]",
                "availability [%]", "A(5 m) [%]", "A(10 m) [%]"};
+  for (const std::string& c : integrityColumns()) t.columns.push_back(c);
   const std::string rt_name = "real time (tau 0, cap " + detail::fixed(rt.options.max_propagation_s, 0) + " s, lag " +
                               detail::fixed(rt.options.lag_s, 0) + " s)";
   for (std::size_t k = 0; k < d.truth.segments.size(); ++k) {
@@ -135,6 +139,20 @@ Section accuracySection(const DatasetRuns& d, const RunCache& cache, FigureSink&
     f.shaded_title = "no GNSS solution";
     figs.add(f, "error_vs_time", &s);
   }
+
+  // Stanford-style: 3D error vs claimed 3D sd per run, whole track.
+  const std::pair<const char*, const Scored*> integrity_runs[] = {
+      {"gnss_only", &d.gnss_only}, {"batch", batch.ok ? &batch.scored : nullptr}, {"realtime", rt.ok ? &rt.scored : nullptr}};
+  for (const auto& [name, scored] : integrity_runs) {
+    if (scored == nullptr) continue;
+    figs.add(plot::errorVsSigmaFigure(d.spec.label + " (whole, " + name + "): 3D error vs claimed 3D sd", scored->errors),
+             std::string("integrity_") + name, &s);
+  }
+  s.notes.push_back(
+      "Integrity: misleading = NEES (sum over E/N/U of (error/sd)^2) > chi2(3, 0.99) = 11.34 (1 % for a consistent "
+      "estimate), hazardous = 3D error > 10 m while the 3D sd < 3.33 m, over the solved epochs with a claimed sd "
+      "(GNSS-only: the receiver's own sd). Figures integrity_*.png: 3D error vs claimed 3D sd per epoch, with the "
+      "lines error = sd and error = 3 sd.");
   return s;
 }
 

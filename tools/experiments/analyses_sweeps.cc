@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "tools/experiments/analyses.h"
+#include "tools/experiments/integrity.h"
 
 namespace rtfgo::experiments {
 namespace {
@@ -61,6 +62,7 @@ Section tauSweepSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
   for (const eval::SegmentSpec& seg : d.truth.segments) {
     t.columns.push_back("3D RMSE " + seg.name + " [m]");
     t.columns.push_back("avail " + seg.name + " [%]");
+    for (const std::string& c : integrityColumns(" " + seg.name)) t.columns.push_back(c);
   }
   std::vector<plot::Series> ser = perSegmentSeries(d, "");
   double tau_last = 1.0;
@@ -69,6 +71,7 @@ Section tauSweepSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
     for (std::size_t k = 0; k < d.truth.segments.size(); ++k) {
       row.push_back(Cell::num(rmseOf(r, k)));
       row.push_back(Cell::num(availOf(r, k), 1));
+      integrityCells(segmentOf(r, k), &row);
       if (std::isfinite(tau)) {
         ser[k].x.push_back(tau);
         ser[k].y.push_back(rmseOf(r, k));
@@ -175,6 +178,7 @@ Section lagSweepSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
   for (const eval::SegmentSpec& seg : d.truth.segments) {
     t.columns.push_back("3D RMSE " + seg.name + " [m]");
     t.columns.push_back("avail " + seg.name + " [%]");
+    for (const std::string& c : integrityColumns(" " + seg.name)) t.columns.push_back(c);
   }
   for (const char* c : {"mean update [ms]", "median update [ms]", "p99 update [ms]", "estimator wall [s]"}) t.columns.push_back(c);
   std::vector<plot::Series> ser = perSegmentSeries(d, "");
@@ -188,6 +192,7 @@ Section lagSweepSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
     for (std::size_t k = 0; k < d.truth.segments.size(); ++k) {
       row.push_back(Cell::num(rmseOf(r, k)));
       row.push_back(Cell::num(availOf(r, k), 1));
+      integrityCells(segmentOf(r, k), &row);
       if (std::isfinite(lag)) {
         ser[k].x.push_back(lag);
         ser[k].y.push_back(rmseOf(r, k));
@@ -239,6 +244,7 @@ Section propagationSection(const DatasetRuns& d, const RunCache& cache, FigureSi
     t.columns.push_back("avail " + seg.name + " [%]");
     t.columns.push_back("3D RMSE " + seg.name + " [m]");
     t.columns.push_back("A(10 m) " + seg.name + " [%]");
+    for (const std::string& c : integrityColumns(" " + seg.name)) t.columns.push_back(c);
   }
   std::vector<plot::Series> av = perSegmentSeries(d, ""), rm = perSegmentSeries(d, "");
   for (const auto& [cap, key] : d.caps) {
@@ -249,6 +255,7 @@ Section propagationSection(const DatasetRuns& d, const RunCache& cache, FigureSi
       row.push_back(Cell::num(availOf(r, k), 1));
       row.push_back(Cell::num(rmseOf(r, k)));
       row.push_back(Cell::num(m ? availabilityAt(*m, 10.0) : NAN, 1));
+      integrityCells(m, &row);
       av[k].x.push_back(cap), av[k].y.push_back(availOf(r, k));
       rm[k].x.push_back(cap), rm[k].y.push_back(rmseOf(r, k));
     }
@@ -282,6 +289,7 @@ Section ablationSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
     t.columns.push_back("3D RMSE " + seg.name + " [m]");
     t.columns.push_back("delta " + seg.name + " [m]");
     t.columns.push_back("avail " + seg.name + " [%]");
+    for (const std::string& c : integrityColumns(" " + seg.name)) t.columns.push_back(c);
   }
   t.columns.push_back("gated");
   t.columns.push_back("resets");
@@ -293,6 +301,7 @@ Section ablationSection(const DatasetRuns& d, const RunCache& cache, FigureSink&
       row.push_back(Cell::num(rmseOf(r, k)));
       row.push_back(Cell::num(base ? rmseOf(r, k) - rmseOf(*base, k) : NAN));
       row.push_back(Cell::num(availOf(r, k), 1));
+      integrityCells(segmentOf(r, k), &row);
     }
     row.push_back(Cell::num(static_cast<double>(r.gnss_gated), 0));
     row.push_back(Cell::num(static_cast<double>(r.resets), 0));

@@ -78,7 +78,10 @@ Result<ExperimentReport> runExperiments(const ExperimentOptions& o) {
     d.spec = spec;
     d.truth = truth.value();
     std::vector<eval::EstimatePoint> g;
-    for (const GnssFix& f : fixes.value()) g.push_back({f.t_ns, f.lat_deg, f.lon_deg, f.h_m});
+    // The receiver's own sigma (.pos sd columns, NMEA GST) scores its integrity.
+    for (const GnssFix& f : fixes.value()) {
+      g.push_back({f.t_ns, f.lat_deg, f.lon_deg, f.h_m, f.cov_enu_m2.diagonal().cwiseMax(0.0).cwiseSqrt()});
+    }
     d.gnss_only = score(d.truth, g);
     plans.push_back(std::move(d));
   }

@@ -48,7 +48,8 @@ RunOutcome runOne(const replay::ReplayConfig& config, const DatasetTruth& truth,
   for (const Estimate& e : res.outputs) {
     // fused_only drops smoothed/final outage nodes; real-time outputs already obey the cap.
     if (!isValid(e) || (fused_only && e.kind != EstimateKind::kCurrent && e.status != EstimateStatus::kFused)) continue;
-    est.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m});
+    // The claimed sigma (diagonal, as every interface reports it) scores the integrity.
+    est.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m, e.cov_p_m2.diagonal().cwiseMax(0.0).cwiseSqrt()});
     out.output_state_cost.emplace_back(e.t_ns, e.latency.state_cost);
   }
   out.scored = score(truth, est);

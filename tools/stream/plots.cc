@@ -9,6 +9,7 @@
 
 #include "eval/metrics.h"
 #include "eval/trajectory.h"
+#include "tools/plot/error_vs_sigma.h"
 #include "tools/plot/plot.h"
 
 namespace rtfgo::stream {
@@ -50,7 +51,7 @@ plot::Series enuTrack(const std::string& title, const std::vector<Estimate>& es,
 std::vector<eval::EstimatePoint> points(const std::vector<Estimate>& es) {
   std::vector<eval::EstimatePoint> ep;
   for (const Estimate& e : es) {
-    if (isSolution(e)) ep.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m});
+    if (isSolution(e)) ep.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m, e.cov_p_m2.diagonal().cwiseMax(0.0).cwiseSqrt()});
   }
   std::sort(ep.begin(), ep.end(), [](const auto& a, const auto& b) { return a.t_ns < b.t_ns; });
   return ep;
@@ -58,7 +59,9 @@ std::vector<eval::EstimatePoint> points(const std::vector<Estimate>& es) {
 
 std::vector<eval::EstimatePoint> points(const std::vector<GnssFix>& fixes) {
   std::vector<eval::EstimatePoint> ep;
-  for (const GnssFix& f : fixes) ep.push_back({f.t_ns, f.lat_deg, f.lon_deg, f.h_m});
+  for (const GnssFix& f : fixes) {
+    ep.push_back({f.t_ns, f.lat_deg, f.lon_deg, f.h_m, f.cov_enu_m2.diagonal().cwiseMax(0.0).cwiseSqrt()});
+  }
   std::sort(ep.begin(), ep.end(), [](const auto& a, const auto& b) { return a.t_ns < b.t_ns; });
   return ep;
 }
@@ -257,6 +260,14 @@ Result<std::vector<std::string>> writeStreamPlots(const std::string& dir, const 
       av.series.push_back({name, thetas, availabilityCurve(*epochs, seg, thetas), "lines"});
     }
     s = render(av, "availability_" + fileSafe(seg.name) + ".png");
+    if (!s.ok()) return s;
+  }
+
+  // Does the claimed sigma cover the error: 3D error vs claimed 3D sd per track.
+  for (const auto& [name, epochs] : {std::pair{"gnss", &e_gn}, std::pair{"realtime", &e_rt},
+                                     std::pair{"smoothed", &e_sm}}) {
+    s = render(plot::errorVsSigmaFigure(title + ": 3D error vs claimed 3D sd (" + name + ")", *epochs),
+               std::string("integrity_") + name + ".png");
     if (!s.ok()) return s;
   }
   return written;
