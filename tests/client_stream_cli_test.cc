@@ -128,6 +128,12 @@ TEST_F(StreamCli, MainJobPrintsReplaysTableAndProgressLines) {
   EXPECT_NE(run.out.find(table), std::string::npos) << "want:\n" << table << "\ngot:\n" << run.out;
   EXPECT_NE(run.out.find("## " + dir_ + " (real time)"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("| coast | 164 |"), std::string::npos) << run.out;
+  // The integrity tables below the accuracy tables, the smoothed one replay's.
+  EXPECT_NE(run.out.find("integrity (real time):\n| segment | epochs with sd | misleading %"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("integrity (GNSS input):"), std::string::npos) << run.out;
+  const std::string integrity = eval::formatIntegrityTable(ref->metrics);
+  ASSERT_FALSE(integrity.empty());
+  EXPECT_NE(run.out.find("integrity (smoothed):\n" + integrity), std::string::npos) << "want:\n" << integrity << "\ngot:\n" << run.out;
   EXPECT_NE(run.out.find("wrote " + geo), std::string::npos) << run.out;
   EXPECT_TRUE(std::filesystem::file_size(geo) > 1000u);
   // stderr is a file: a plain progress line at every 10 %, no carriage returns.
@@ -162,10 +168,17 @@ TEST_F(StreamCli, JsonAndQuiet) {
   for (std::size_t k = 0; k < ref->metrics.size(); ++k) {
     EXPECT_EQ(j["smoothed_segments"][k]["segment"], ref->metrics[k].segment);
     EXPECT_NEAR(j["smoothed_segments"][k]["rmse_3d_m"].get<double>(), ref->metrics[k].rmse_3d_m, 1e-5);
+    // Integrity figures from the sd the server sent (one epoch of 549 is 0.18 %).
+    EXPECT_EQ(j["smoothed_segments"][k]["integrity_epochs"], ref->metrics[k].integrity_epochs);
+    EXPECT_NEAR(j["smoothed_segments"][k]["misleading_pct"].get<double>(), ref->metrics[k].misleading_pct, 0.1);
+    EXPECT_NEAR(j["smoothed_segments"][k]["hazardous_pct"].get<double>(), ref->metrics[k].hazardous_pct, 0.1);
+    EXPECT_NEAR(j["smoothed_segments"][k]["median_error_to_sd"].get<double>(), ref->metrics[k].median_error_to_sd, 1e-3);
   }
   ASSERT_EQ(j["realtime_segments"].size(), 2u);
   EXPECT_GT(j["realtime_segments"][1]["availability_pct"].get<double>(), 85.0);
   ASSERT_EQ(j["gnss_segments"].size(), 2u);
+  EXPECT_GT(j["realtime_segments"][0]["integrity_epochs"].get<int>(), 0);
+  EXPECT_GT(j["gnss_segments"][0]["integrity_epochs"].get<int>(), 0);  // the .pos sd columns
 }
 
 TEST_F(StreamCli, ExitCodes) {

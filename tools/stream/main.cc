@@ -10,6 +10,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "eval/table.h"
@@ -89,6 +90,13 @@ void printText(const rtfgo::stream::CliOptions& o, const rtfgo::stream::StreamRe
   std::printf("\n%s\n", rtfgo::eval::formatMetricsTable(res.realtime_metrics, c.dataset_dir + " (real time)").c_str());
   std::printf("%s\n", rtfgo::eval::formatMetricsTable(res.smoothed_metrics, c.dataset_dir + " (smoothed)").c_str());
   std::printf("%s", rtfgo::eval::formatMetricsTable(res.gnss_metrics, c.dataset_dir + " (GNSS input)").c_str());
+  // Whether each claimed covariance covers its error (as rtfgo-replay prints it).
+  const std::pair<const char*, const std::vector<rtfgo::eval::SegmentMetrics>*> integrity[] = {
+      {"real time", &res.realtime_metrics}, {"smoothed", &res.smoothed_metrics}, {"GNSS input", &res.gnss_metrics}};
+  for (const auto& [what, metrics] : integrity) {
+    const std::string t = rtfgo::eval::formatIntegrityTable(*metrics);
+    if (!t.empty()) std::printf("\nintegrity (%s):\n%s", what, t.c_str());
+  }
 }
 
 }  // namespace

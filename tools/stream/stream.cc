@@ -134,7 +134,8 @@ std::vector<eval::SegmentMetrics> scoreEstimates(const TruthTrack& truth, const 
                                                  const std::vector<Estimate>& es) {
   std::vector<eval::EstimatePoint> ep;
   for (const Estimate& e : es) {
-    if (isSolution(e)) ep.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m});
+    // The claimed sigma (the transports carry the diagonal) feeds the integrity figures.
+    if (isSolution(e)) ep.push_back({e.t_ns, e.lat_deg, e.lon_deg, e.h_m, e.cov_p_m2.diagonal().cwiseMax(0.0).cwiseSqrt()});
   }
   return scorePoints(truth, segs, std::move(ep));
 }
@@ -142,7 +143,9 @@ std::vector<eval::SegmentMetrics> scoreEstimates(const TruthTrack& truth, const 
 std::vector<eval::SegmentMetrics> scoreGnss(const TruthTrack& truth, const std::vector<eval::SegmentSpec>& segs,
                                             const std::vector<GnssFix>& fixes) {
   std::vector<eval::EstimatePoint> ep;
-  for (const GnssFix& f : fixes) ep.push_back({f.t_ns, f.lat_deg, f.lon_deg, f.h_m});
+  for (const GnssFix& f : fixes) {
+    ep.push_back({f.t_ns, f.lat_deg, f.lon_deg, f.h_m, f.cov_enu_m2.diagonal().cwiseMax(0.0).cwiseSqrt()});
+  }
   return scorePoints(truth, segs, std::move(ep));
 }
 
