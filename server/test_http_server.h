@@ -50,6 +50,16 @@ inline ServerConfig httpTestConfig(int http_threads) {
   return c;
 }
 
+// Config of the hostile-input server tests: 1 worker (one queue to starve), 4 HTTP
+// threads, no reorder window.
+inline ServerConfig hostileTestConfig() {
+  ServerConfig c;
+  c.workers = 1;
+  c.http_threads = 4;
+  c.late_tolerance_s = 0.0;
+  return c;
+}
+
 // Config of the DDS test servers: 2 workers, 4 HTTP threads, DDS on `domain`,
 // a 0.2 s reorder window (IMU and GNSS topics are read in any order).
 inline ServerConfig ddsTestConfig(int domain) {

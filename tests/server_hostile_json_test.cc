@@ -21,13 +21,7 @@ namespace {
 
 using json = nlohmann::json;
 
-ServerConfig config() {
-  ServerConfig c;
-  c.workers = 1;
-  c.http_threads = 4;
-  c.late_tolerance_s = 0.0;
-  return c;
-}
+ServerConfig config() { return testing::hostileTestConfig(); }
 
 httplib::Client client(int port) {
   httplib::Client cli("127.0.0.1", port);

@@ -28,10 +28,7 @@ namespace {
 using json = nlohmann::json;
 
 ServerConfig config() {
-  ServerConfig c;
-  c.workers = 1;
-  c.http_threads = 4;
-  c.late_tolerance_s = 0.0;
+  ServerConfig c = testing::hostileTestConfig();
   c.max_payload_bytes = 1024;
   c.http_read_timeout_s = 3.0;
   return c;
