@@ -195,6 +195,7 @@ void Estimator::Impl::reanchor(const GnssFix& fix, const GnssMeasurement& m, con
   Matrix15d P;
   smoother->predict(preintegrate(fix.t_ns), &x, &P);
   x.t_ns = fix.t_ns;
+  const NavState x_pred = x;
   double sv = std::max(0.2, std::sqrt(P.block<3, 3>(kIdxV, kIdxV).diagonal().maxCoeff()));
   if (velocity_from_fixes) sv = 5.0;
   if (velocity_from_fixes && recent_fixes.size() >= 2) {
@@ -216,7 +217,7 @@ void Estimator::Impl::reanchor(const GnssFix& fix, const GnssMeasurement& m, con
   P0.block<3, 3>(kIdxTheta, kIdxTheta) = P.block<3, 3>(kIdxTheta, kIdxTheta);
   P0.block<3, 3>(kIdxV, kIdxV).diagonal().setConstant(sv * sv);
   P0.block<6, 6>(kIdxBa, kIdxBa) = P.block<6, 6>(kIdxBa, kIdxBa);
-  restartWindow(x, P0, m, "re-anchored at a fix: " + why, t0, summary);
+  restartWindow(x, x_pred, P0, m, "re-anchored at a fix: " + why, t0, summary);
 }
 
 // Restarts the window at a consensus of the recent fixes (fix_consensus.h): the
@@ -229,6 +230,7 @@ void Estimator::Impl::reanchorAtConsensus(const GnssFix& fix, const GnssMeasurem
   Matrix15d P;
   smoother->predict(preintegrate(fix.t_ns), &x, &P);
   x.t_ns = fix.t_ns;
+  const NavState x_pred = x;
   x.p_w_b += c.dp_w;
   x.v_w += c.dv_w;
   Matrix15d P0 = Matrix15d::Zero();
@@ -241,7 +243,7 @@ void Estimator::Impl::reanchorAtConsensus(const GnssFix& fix, const GnssMeasurem
   char why[160];
   std::snprintf(why, sizeof(why), "consensus of %d fixes over %.1f s (%d agreed with the state): moved %.1f m",
                 c.inliers, c.span_s, c.agree_with_state, c.dp_w.norm());
-  restartWindow(x, P0, c.newest_is_inlier ? std::optional<GnssMeasurement>(m) : std::nullopt, why, t0, summary);
+  restartWindow(x, x_pred, P0, c.newest_is_inlier ? std::optional<GnssMeasurement>(m) : std::nullopt, why, t0, summary);
   if (!c.newest_is_inlier && smoother->initialized()) {
     summary->fix_accepted = false;
     summary->status = EstimateStatus::kPropagating;
@@ -253,12 +255,9 @@ void Estimator::Impl::reanchorAtConsensus(const GnssFix& fix, const GnssMeasurem
 
 // Starts the window again at x (covariance P0, attitude sigma floored at 0.1 rad),
 // with the fix m attached if given: the re-anchor's common end.
-void Estimator::Impl::restartWindow(const NavState& x, Matrix15d P0, const std::optional<GnssMeasurement>& m,
-                                    const std::string& why, std::chrono::steady_clock::time_point t0,
-                                    UpdateSummary* summary) {
-  NavState x_pred;
-  Matrix15d P_pred;
-  smoother->predict(preintegrate(x.t_ns), &x_pred, &P_pred);
+void Estimator::Impl::restartWindow(const NavState& x, const NavState& x_pred, Matrix15d P0,
+                                    const std::optional<GnssMeasurement>& m, const std::string& why,
+                                    std::chrono::steady_clock::time_point t0, UpdateSummary* summary) {
   P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal() = P0.block<3, 3>(kIdxTheta, kIdxTheta).diagonal().cwiseMax(0.1 * 0.1);
   releaseWindow();
   if (!smoother->initialize(x, P0, true, m)) {

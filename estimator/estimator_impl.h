@@ -78,7 +78,9 @@ struct Estimator::Impl {
   void reanchor(const GnssFix& fix, const GnssMeasurement& m, const std::string& why, bool velocity_from_fixes,
                 UpdateSummary* summary);
   void reanchorAtConsensus(const GnssFix& fix, const GnssMeasurement& m, const Consensus& c, UpdateSummary* summary);
-  void restartWindow(const NavState& x, Matrix15d P0, const std::optional<GnssMeasurement>& m, const std::string& why,
+  // x_pred: the IMU prediction x was made from (the consensus offsets move by x − x_pred).
+  void restartWindow(const NavState& x, const NavState& x_pred, Matrix15d P0,
+                     const std::optional<GnssMeasurement>& m, const std::string& why,
                      std::chrono::steady_clock::time_point t0, UpdateSummary* summary);
   void reset(const std::string& why, UpdateSummary* summary);
   void calibrateMount(TimeNs t_ns, const Eigen::Vector3d& z_w);

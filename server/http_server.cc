@@ -78,8 +78,8 @@ bool lengthBeyond(const std::string& v, std::size_t max) {
   return errno == ERANGE || n > max;
 }
 
-// The health listener: /healthz and /readyz only, on threads of their own.
-void healthRoutes(httplib::Server* h, Service* svc) {
+// GET /healthz and /readyz, on the main listener and on the health listener.
+void healthGets(httplib::Server* h, Service* svc) {
   h->Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
     res.set_content("{\"status\":\"ok\"}", kJson);
   });
@@ -88,6 +88,11 @@ void healthRoutes(httplib::Server* h, Service* svc) {
     res.status = ready ? 200 : 503;
     res.set_content(ready ? "{\"status\":\"ready\"}" : "{\"status\":\"shutting_down\"}", kJson);
   });
+}
+
+// The health listener: /healthz and /readyz only, on threads of their own.
+void healthRoutes(httplib::Server* h, Service* svc) {
+  healthGets(h, svc);
   h->set_pre_routing_handler([](const httplib::Request& req, httplib::Response& res) {
     GuardedHttpServer::headersDone();
     // Nothing here takes a body: never read one.
@@ -240,14 +245,7 @@ void HttpServer::routes() {
     fail(svc, res, makeError(ErrorKind::kInternal, "internal error"));
   });
 
-  http_->Get("/healthz", [](const httplib::Request&, httplib::Response& res) {
-    res.set_content("{\"status\":\"ok\"}", kJson);
-  });
-  http_->Get("/readyz", [svc](const httplib::Request&, httplib::Response& res) {
-    const bool ready = svc->ready();
-    res.status = ready ? 200 : 503;
-    res.set_content(ready ? "{\"status\":\"ready\"}" : "{\"status\":\"shutting_down\"}", kJson);
-  });
+  healthGets(http_.get(), svc);
   http_->Get("/metrics", [svc](const httplib::Request&, httplib::Response& res) {
     res.set_content(svc->metricsText(), "text/plain; version=0.0.4");
   });
