@@ -11,13 +11,12 @@
 // readers have a data-available listener, so batches are taken on the thread
 // that delivers them (Cyclone's receive thread; the writer's own thread for a
 // writer in this process) and queued on their session's worker at once: no
-// wake-up of an adapter thread per batch (rtfgo-load, 1000 sessions, with the
-// tester's listeners: 4-8x fewer context switches, ~25 % less CPU;
-// server/README.md, Load). The ingest itself stays
+// wake-up of an adapter thread per batch (fewer context switches and less CPU
+// under load: docs/RESULTS.md, Server load). The ingest itself stays
 // on the workers: run inline, ~10k cheap batches/s would saturate the one
 // delivering thread. Session requests stay on the adapter's waitset thread
 // (they wait for workers). dds_ingest_on_receive false: that thread takes
-// the batches too (the former path).
+// the batches too (one more wake-up per batch; kept for comparison).
 //
 // Network: loopback only by default. The Cyclone config is embedded (interface
 // config.dds_interface = "lo", multicast off, unicast peer 127.0.0.1) and passed

@@ -1,4 +1,4 @@
-// JSON <-> service types for the HTTP adapter (contract: proto/openapi.yaml).
+// JSON <-> service types for the HTTP adapter (contract: proto/openapi.json).
 // Nothing here throws: malformed input comes back as a ServiceError naming
 // the field (400 shape/type, 422 non-finite values given as "NaN"/"inf" or
 // numbers overflowing to inf).

@@ -25,7 +25,7 @@ Usage: rtfgo-server [--config FILE] [--http-port N] [--dds on|off] [--<field> VA
 
 Each vehicle streams IMU and GNSS batches (HTTP POST /v1/sessions/{id}/imu|gnss|
 measurements, or the DDS topics of proto/rtfgo.idl) and reads back its current
-and smoothed estimates with latency metadata. Contract: proto/openapi.yaml.
+and smoothed estimates with latency metadata. Contract: proto/openapi.json.
 
 Options:
   --config FILE       server config JSON (default: built-in defaults; see

@@ -54,9 +54,8 @@ const char* errorCode(ErrorKind kind) {
 namespace {
 
 // 0 = two per core: on a machine shared with other jobs the workers then get a
-// larger share of the CPU when they have work (rtfgo-load --dds, 1000 sessions,
-// 2 cores, load average ~3: p99 678 / 47 ms with 2 workers, 44 / 30 with 3,
-// 30 / 29 with 4; server/README.md, Load). A session still runs on one worker.
+// larger share of the CPU when they have work (measured with rtfgo-load --dds,
+// 1000 sessions: docs/RESULTS.md, Server load). A session still runs on one worker.
 int workerCount(int configured) {
   if (configured > 0) return configured;
   const unsigned n = std::thread::hardware_concurrency();

@@ -94,7 +94,7 @@ std::optional<ServiceError> Session::checkSeqAndTimes(const IngestBatch& batch) 
 Outcome<IngestAck> Session::ingest(const IngestBatch& batch, std::int64_t start_mono_ns,
                                    std::vector<std::pair<double, double>>* updates) {
   last_activity_utc_ns_ = utcNowNs();
-  // Idempotency (issue 3: "a retried batch is acknowledged, not applied twice").
+  // Idempotency: a retried batch is acknowledged, not applied twice.
   if (const auto it = acks_.find(batch.seq); it != acks_.end()) {
     if (it->second.first != batch.digest) {
       return makeError(ErrorKind::kConflict,

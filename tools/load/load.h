@@ -1,4 +1,4 @@
-// rtfgo-load: the load tester of rtfgo-server (issue 4). N concurrent vehicles
+// rtfgo-load: the load tester of rtfgo-server. N concurrent vehicles
 // stream IMU batches and GNSS fixes at configured rates, in real time, for a
 // bounded duration, over HTTP (POST /measurements) or DDS (ImuBatch/GnssBatch
 // topics), to an in-process server (spawned) or an external one (loopback only
@@ -131,7 +131,7 @@ struct RampResult {
 Result<RampResult> runRamp(const LoadConfig& base, const RampConfig& ramp, bool progress);
 
 // Per-batch cost of one vehicle's batches: bare Estimator vs Service::ingest
-// (no transport), medians; overhead = service - direct (issue 3: <= 50 us).
+// (no transport), medians; overhead = service - direct (target <= 50 us).
 struct OverheadResult {
   std::size_t batches = 0;
   double direct_median_us = 0.0, service_median_us = 0.0;
