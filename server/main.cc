@@ -1,5 +1,5 @@
 // rtfgo-server: one fixed-lag smoother session per vehicle over HTTP JSON and
-// Cyclone DDS. See server/README.md; `rtfgo-server --help`.
+// Cyclone DDS. See docs/server.md; `rtfgo-server --help`.
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -30,7 +30,7 @@ and smoothed estimates with latency metadata. Contract: proto/openapi.json.
 Options:
   --config FILE       server config JSON (default: built-in defaults; see
                       config/server.json for every field, documented in
-                      server/README.md). Applied first; flags below override it.
+                      docs/server.md). Applied first; flags below override it.
   --http-port N       HTTP port on http_host (default 8080; 0 = any free port)
   --http-host ADDR    bind address (default 127.0.0.1: loopback only)
   --dds on|off        serve DDS (default off); loopback-only unless dds_interface
