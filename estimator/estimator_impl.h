@@ -7,6 +7,8 @@
 // with the stateless pieces in gnss_measurement.h and zupt_decision.h.
 #pragma once
 
+#include <cmath>
+
 #include <chrono>
 #include <deque>
 #include <limits>
@@ -28,10 +30,17 @@
 
 namespace rtfgo {
 
+// The consensus re-anchor is the fixed lag's way back to fixes it no longer follows;
+// a batch (lag inf) keeps every fix and arbitrates in its whole-trajectory
+// refinement, and restarting its window would cut the trajectory in two.
+inline ConsensusOptions consensusOptions(const EstimatorOptions& o) {
+  return ConsensusOptions{std::isfinite(o.lag_s) ? o.gnss_consensus_window_s : 0.0, o.gnss_consensus_min_fixes,
+                          o.gnss_consensus_min_span_s};
+}
+
 struct Estimator::Impl {
   explicit Impl(const EstimatorOptions& o)
-      : options(o), screen(o), consensus(ConsensusOptions{o.gnss_consensus_window_s, o.gnss_consensus_min_fixes,
-                                                     o.gnss_consensus_min_span_s}),
+      : options(o), screen(o), consensus(consensusOptions(o)),
         noise_scale(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
 
   EstimatorOptions options;

@@ -44,6 +44,40 @@ double fitLine(const std::deque<InitFix>& fixes, TimeNs t_ref, Eigen::Vector3d* 
   return sxx > 1e-9 ? std::sqrt(var_h / sxx) : std::numeric_limits<double>::infinity();
 }
 
+// The fix that lies furthest off the line fitted through the others (index into
+// fixes), or -1 when every one is within chi^2(3, 0.999) of it. With h the fix's
+// leverage in the fit (t − t̄)² / Σ(t − t̄)² + 1/n, its residual r from the fit through
+// all fixes gives the leave-one-out residual r / (1 − h), of covariance Σ / (1 − h)
+// (the fit's prediction from fixes of similar covariance); the test statistic is thus
+// rᵀ Σ⁻¹ r / (1 − h).
+int worstBlunder(const std::deque<InitFix>& fixes, TimeNs t_ref, const Eigen::Vector3d& p, const Eigen::Vector3d& v) {
+  const double n = static_cast<double>(fixes.size());
+  double st = 0.0;
+  for (const InitFix& f : fixes) st += nsToSeconds(f.t_ns - t_ref);
+  const double t_mean = st / n;
+  double sxx = 0.0;
+  for (const InitFix& f : fixes) sxx += std::pow(nsToSeconds(f.t_ns - t_ref) - t_mean, 2);
+  int worst = -1;
+  double worst_chi2 = kBlunderChi2;
+  for (std::size_t i = 0; i < fixes.size(); ++i) {
+    const InitFix& f = fixes[i];
+    const double t = nsToSeconds(f.t_ns - t_ref);
+    const double h = 1.0 / n + (sxx > 1e-9 ? (t - t_mean) * (t - t_mean) / sxx : 0.0);
+    const Eigen::Vector3d res = f.z_w - (p + v * t);
+    const Eigen::LLT<Eigen::Matrix3d> llt(f.cov_w_m2);
+    // A fix the line must pass through (h -> 1: two fixes) cannot be tested; nor one
+    // whose covariance is unusable, which is refused.
+    const double chi2 = llt.info() != Eigen::Success ? std::numeric_limits<double>::infinity()
+                        : h < 1.0 - 1e-6                ? res.dot(llt.solve(res)) / (1.0 - h)
+                                                        : 0.0;
+    if (chi2 > worst_chi2) {
+      worst_chi2 = chi2;
+      worst = static_cast<int>(i);
+    }
+  }
+  return worst;
+}
+
 }  // namespace
 
 void Initializer::observeImu(const ImuBuffer& imu) {
@@ -79,20 +113,22 @@ std::optional<InitResult> Initializer::addFix(const InitFix& fix, const ImuBuffe
   if (static_cast<int>(fixes_.size()) < options_.init_min_fixes || imu.empty()) return std::nullopt;
   if (imu.newest() < fix.t_ns - secondsToNs(0.1)) return std::nullopt;
 
+  // A consensus of the window's fixes, not all of them: GNSS blunders (SPP: 10 % of
+  // the epochs, 50-300 m) would fake a speed and a heading. Each fix must lie on the
+  // line fitted through the others (leave-one-out: a blunder at the end of a short
+  // window pulls the plain fit's line through itself, its own residual stays small);
+  // the worst offender is dropped while at least init_min_fixes remain, and the
+  // newest fix must be one of the consensus (the state starts there).
+  std::deque<InitFix> used = fixes_;
   Eigen::Vector3d v_w, p_fit;
-  const double sigma_v = fitLine(fixes_, fix.t_ns, &v_w, &p_fit);
-  // GNSS noise and blunders can fake speed: the fixes must lie on the fitted line
-  // (no blunder in the window), and unless the receiver measured the velocity a
-  // quiet IMU vetoes (the vehicle stands still; constant-velocity motion on a
-  // perfectly smooth road is indistinguishable from rest for an IMU anyway).
-  for (const InitFix& f : fixes_) {
-    const Eigen::Vector3d res = f.z_w - (p_fit + v_w * nsToSeconds(f.t_ns - fix.t_ns));
-    if (res.squaredNorm() > 9.0 * f.cov_w_m2.trace() + 1e-4) return std::nullopt;
-    // ... also along the fix's own error ellipse (chi^2(3, 0.999)): one blunder among
-    // three fixes bends the line by a third of its size, which a test on the trace of a
-    // flat (2 m horizontal, 5 m vertical) ellipse lets through.
-    const Eigen::LLT<Eigen::Matrix3d> llt(f.cov_w_m2);
-    if (llt.info() != Eigen::Success || res.dot(llt.solve(res)) > kBlunderChi2) return std::nullopt;
+  double sigma_v = 0.0;
+  for (;;) {
+    if (static_cast<int>(used.size()) < options_.init_min_fixes) return std::nullopt;
+    sigma_v = fitLine(used, fix.t_ns, &v_w, &p_fit);
+    const int worst = worstBlunder(used, fix.t_ns, p_fit, v_w);
+    if (worst < 0) break;
+    if (used[static_cast<std::size_t>(worst)].t_ns == fix.t_ns) return std::nullopt;
+    used.erase(used.begin() + worst);
   }
   if (fix.has_velocity) v_w = fix.v_w;
   const double speed = v_w.head<2>().norm();
@@ -103,7 +139,7 @@ std::optional<InitResult> Initializer::addFix(const InitFix& fix, const ImuBuffe
   // speed exceeds 3 sigma of the endpoint-difference velocity from the RECEIVER's
   // covariances (correlated receiver errors fool the fit's residual sigma_v: a
   // parked receiver drifting 1.5 m/s shows sigma_v 0.14 m/s, but < 1 sigma here).
-  const InitFix& first = fixes_.front();
+  const InitFix& first = used.front();
   const double span_s = nsToSeconds(fix.t_ns - first.t_ns);
   const double sigma_v_rx =
       std::sqrt(first.cov_w_m2.topLeftCorner<2, 2>().trace() + fix.cov_w_m2.topLeftCorner<2, 2>().trace()) /
@@ -121,8 +157,8 @@ std::optional<InitResult> Initializer::addFix(const InitFix& fix, const ImuBuffe
   const TimeNs t0 = fix.t_ns - secondsToNs(options_.init_static_s);
   if (!imu.mean(t0, fix.t_ns, &f_b, &w_b)) return std::nullopt;
   Eigen::Vector3d a_w = Eigen::Vector3d::Zero();
-  if (fix.has_velocity && fixes_.size() >= 2 && fixes_[fixes_.size() - 2].has_velocity) {
-    const InitFix& prev = fixes_[fixes_.size() - 2];
+  if (fix.has_velocity && used.size() >= 2 && used[used.size() - 2].has_velocity) {
+    const InitFix& prev = used[used.size() - 2];
     const double dt = nsToSeconds(fix.t_ns - prev.t_ns);
     if (dt > 0.05) a_w = (fix.v_w - prev.v_w) / dt;
   }

@@ -62,7 +62,7 @@ EstimatorOptions allChanged() {
   o.gnss_step_sigma_u_m = 1.3;
   o.gnss_noise_scale_time_s = 25.0;
   o.gnss_noise_scale_max = 400.0;
-  o.gnss_noise_scale_correlation = true;
+  o.gnss_noise_scale_correlation = false;
   o.gnss_velocity = true;
   o.gnss_velocity_cov_scale = 3.0;
   o.zupt = false;
@@ -93,7 +93,7 @@ EstimatorOptions allChanged() {
   o.nis_reset_epochs = 5;
   o.reanchor_outage_s = 12.0;
   o.output_consider_gnss_error = false;
-  o.gnss_consensus_window_s = 20.0;
+  o.gnss_consensus_window_s = 25.0;
   o.gnss_consensus_min_fixes = 5;
   o.gnss_consensus_min_span_s = 3.0;
   return o;

@@ -110,5 +110,30 @@ TEST(Initializer, ABlunderAmongTheFirstFixesDoesNotStartTheSession) {
   EXPECT_LT(std::abs(r->x0.v_w.y()), 0.5);
 }
 
+// The oldest fix of a short window has the most leverage on the fitted line: a 60 m
+// height jump there pulls the line through itself (its own residual from the fit of
+// all five is 24 m, chi^2 11.5 against its 5 m x sqrt(2) sigma: inside the 0.999 bound)
+// and tilts the velocity by 12 m/s. Tested against the line through the others it
+// stands out (chi^2 29) and is left out; the session starts on the other four.
+TEST(Initializer, AHighLeverageBlunderIsLeftOutOfTheStart) {
+  std::mt19937 rng(7);
+  const ImuBuffer imu = quietImu(12.0, &rng);
+  EstimatorOptions o;
+  Initializer init(o, kG_w);
+  const Eigen::Matrix3d cov = Eigen::Vector3d(8.0, 8.0, 50.0).asDiagonal();
+  std::optional<InitResult> r;
+  for (int k = 0; k <= 4; ++k) {
+    InitFix f;
+    f.t_ns = secondsToNs(1.0 + k);
+    f.z_w = Eigen::Vector3d(11.0 * k, 0.0, k == 0 ? 60.0 : 0.0);
+    f.cov_w_m2 = cov;
+    r = init.addFix(f, imu);
+    if (k < 4) r.reset();  // the first fixes may start it already; the test is the fifth
+  }
+  ASSERT_TRUE(r.has_value()) << "five fixes of a clear track did not start the session";
+  EXPECT_NEAR(r->x0.v_w.x(), 11.0, 0.5);
+  EXPECT_LT(std::abs(r->x0.v_w.z()), 0.5) << "the blunder tilted the initial velocity";
+}
+
 }  // namespace
 }  // namespace rtfgo

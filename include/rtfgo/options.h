@@ -44,7 +44,7 @@ struct EstimatorOptions {
   double gnss_loss_scale = 1.0;           // robust loss scale on the whitened residual, sigma
   double batch_refine_cauchy_scale = 0.5; // batch (lag inf): final re-solve with a Cauchy loss of this scale, sigma; <=0 off
   double batch_refine_min_scale_m = 0.2;  // ... whose scale per fix is at least this over the fix's sigma (cm-level residuals are no outliers), m
-  double robust_window_s = 200.0;         // fixed lag: while fixes are disputed, keep states this long and re-solve with that Cauchy loss, s; 0 off
+  double robust_window_s = 0.0;           // fixed lag: while fixes are disputed, keep states this long and re-solve with that Cauchy loss, s; 0 off
   double robust_window_trigger = 16.27;   // a fix is disputed when its squared residual after the window solve, whitened by the receiver covariance, exceeds this (chi^2(3), p=0.999), 1
   double robust_window_hold_s = 10.0;     // the long window stays while it holds a disputed fix and this long after, s
   double robust_window_min_scale_m = 5.0; // its Cauchy scale per fix is at least this over the fix's sigma, m
@@ -56,7 +56,7 @@ struct EstimatorOptions {
   double gnss_step_sigma_u_m = 0.8;       // vertical drift rate of the receiver's error allowed by the step test, m/sqrt(s)
   double gnss_noise_scale_time_s = 15.0;  // time constant of the online receiver-covariance scale (estimator/gnss_noise_scale.h), s; <=0 off
   double gnss_noise_scale_max = 1000.0;   // cap on that scale (a variance factor, >= 1), 1
-  bool gnss_noise_scale_correlation = false; // inflate the excess variance for the receiver's time correlation (batch: yes)
+  bool gnss_noise_scale_correlation = true;  // inflate the excess variance for the receiver's time correlation (batch: yes)
   bool gnss_velocity = false;             // use receiver velocity when present
   double gnss_velocity_cov_scale = 2.0;   // receiver velocity covariance multiplier, 1
 
@@ -97,9 +97,9 @@ struct EstimatorOptions {
   int nis_reset_epochs = 10;               // ... sustained this many epochs, epochs
   double reanchor_outage_s = 30.0;         // GNSS silent this long -> re-anchor at the next fix, s
   bool output_consider_gnss_error = true;   // output position covariance += the newest fix's (correlated receiver error)
-  double gnss_consensus_window_s = 0.0;    // fixes kept for the consensus re-anchor (fix_consensus.h), s; 0 off
+  double gnss_consensus_window_s = 20.0;   // fixes kept for the consensus re-anchor (fix_consensus.h), s; 0 off
   int gnss_consensus_min_fixes = 4;        // fixes agreeing with each other a consensus needs, 1
-  double gnss_consensus_min_span_s = 4.0;  // time those fixes must span, s
+  double gnss_consensus_min_span_s = 15.0; // time those fixes must span, s
 
   Status validate() const;
   std::string toString() const;
