@@ -33,7 +33,8 @@ mkdir -p "$out"
 log="$out/server.log"
 
 # Port 0: the server takes a free port and logs it ("event":"http_listening").
-"$build/rtfgo-server" --http-host 127.0.0.1 --http-port 0 --dds "$server_dds" --log-level warn \
+# Memory only (--data-dir none): the demo's session is deleted at its end anyway.
+"$build/rtfgo-server" --http-host 127.0.0.1 --http-port 0 --dds "$server_dds" --log-level warn --data-dir none \
   >"$out/server.out" 2>"$log" &
 server_pid=$!
 cleanup() {

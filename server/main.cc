@@ -11,6 +11,7 @@
 #include "server/http_server.h"
 #include "server/server_config.h"
 #include "server/service.h"
+#include "server/sqlite_store.h"
 #ifdef RTFGO_HAVE_DDS
 #include "server/dds_adapter.h"
 #endif
@@ -37,6 +38,16 @@ Options:
                       or dds_config_file name something else
   --workers N         session worker threads (default 0 = two per core)
   --log-level L       debug|info|warn|error (default info)
+  --data-dir DIR      session store directory (default rtfgo-data in the working
+                      directory; "none" = memory only). Every accepted batch is
+                      written there before it is acknowledged; on start the
+                      stored sessions are replayed, so a restart loses nothing.
+  --store-synchronous full|normal
+                      fsync per write (default full: nothing acknowledged lost on
+                      power loss) or at WAL checkpoints only (normal: a crash of
+                      the process loses nothing, a power loss the last writes)
+  --retention-s S     deleted / idle-closed sessions' trajectories stay
+                      queryable this long (default 86400)
   --<field> VALUE     any other config field, e.g. --max-sessions 500,
                       --late-tolerance-s 0.2, --auth-token s3cret,
                       --estimator '{"lag_s": 5}'. VALUE is JSON when it parses
@@ -139,7 +150,27 @@ int main(int argc, char** argv) {
   rtfgo::server::Logger logger(rtfgo::server::Logger::parseLevel(config.log_level));
   logger.log(rtfgo::server::LogLevel::kInfo, "config", "",
              {{"config", nlohmann::ordered_json::parse(rtfgo::server::serverConfigToJson(config), nullptr, false)}});
-  rtfgo::server::Service service(config, &logger);
+  std::unique_ptr<rtfgo::server::SessionStore> store;
+  if (config.data_dir != "none") {
+    rtfgo::server::SqliteStoreOptions so;
+    so.synchronous = rtfgo::server::parseSqliteSync(config.store_synchronous).value();  // validated above
+    rtfgo::Result<std::unique_ptr<rtfgo::server::SqliteStore>> opened = rtfgo::server::SqliteStore::open(config.data_dir, so);
+    if (!opened.ok()) {
+      logger.log(rtfgo::server::LogLevel::kError, "store_open_failed", "", {{"message", opened.status().message()}});
+      std::fprintf(stderr, "rtfgo-server: %s\n", opened.status().toString().c_str());
+      return 1;
+    }
+    logger.log(rtfgo::server::LogLevel::kInfo, "store_opened", "",
+               {{"path", opened.value()->path()}, {"synchronous", config.store_synchronous}});
+    store = std::move(opened.value());
+  }
+  rtfgo::server::Service service(config, &logger, std::move(store));
+  // Before any listener: no request sees a half-rebuilt session.
+  if (const rtfgo::Status r = service.recover(); !r.ok()) {
+    logger.log(rtfgo::server::LogLevel::kError, "recovery_failed", "", {{"message", r.message()}});
+    std::fprintf(stderr, "rtfgo-server: %s\n", r.toString().c_str());
+    return 1;
+  }
   std::unique_ptr<rtfgo::server::HttpServer> http;
   if (config.http) {
     http = std::make_unique<rtfgo::server::HttpServer>(&service);

@@ -53,7 +53,10 @@ std::vector<Field> fields(ServerConfig& c) {
           {"max_seq_jump", &c.max_seq_jump},
           {"max_time_jump_s", &c.max_time_jump_s},
           {"estimator_config", &c.estimator_config},
-          {"log_level", &c.log_level}};
+          {"log_level", &c.log_level},
+          {"data_dir", &c.data_dir},
+          {"store_synchronous", &c.store_synchronous},
+          {"retention_s", &c.retention_s}};
 }
 
 Status typeError(const std::string& key, const char* want) {
@@ -115,6 +118,9 @@ Status ServerConfig::validate() const {
   if (log_level != "debug" && log_level != "info" && log_level != "warn" && log_level != "error") {
     return bad("log_level must be debug|info|warn|error");
   }
+  if (data_dir.empty()) return bad("data_dir must be a directory or \"none\"");
+  if (store_synchronous != "full" && store_synchronous != "normal") return bad("store_synchronous must be full|normal");
+  if (!(retention_s >= 0.0 && retention_s <= 3.2e7)) return bad("retention_s must be in [0, 3.2e7] s (about a year)");
   if (!(estimator.lag_s <= max_lag_s)) return bad("estimator.lag_s exceeds max_lag_s");
   if (!(estimator.robust_window_s <= max_lag_s)) return bad("estimator.robust_window_s exceeds max_lag_s");
   return estimator.validate();

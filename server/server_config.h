@@ -70,6 +70,19 @@ struct ServerConfig {
 
   std::string log_level = "info";          // "debug" | "info" | "warn" | "error"
 
+  // --- durability (server/session_store.h) ---
+  // Directory of the session store (sessions.db): every accepted batch is
+  // written there before its acknowledgement, and replayed on start.
+  // "none" = memory only (a restart loses every session).
+  std::string data_dir = "rtfgo-data";
+  // "full": each write fsynced (nothing acknowledged lost, power loss included);
+  // "normal": fsync at WAL checkpoints only (a process crash loses nothing, a
+  // power loss the last transactions). server/README.md, Durability.
+  std::string store_synchronous = "full";
+  // Deleted and idle-closed sessions keep their trajectories queryable this
+  // long (memory and store), then are pruned, s.
+  double retention_s = 86400.0;
+
   Status validate() const;
 };
 

@@ -65,11 +65,12 @@ int workerCount(int configured) {
 
 }  // namespace
 
-Service::Service(const ServerConfig& config, Logger* logger)
+Service::Service(const ServerConfig& config, Logger* logger, std::unique_ptr<SessionStore> store)
     : config_(config),
       logger_(logger),
       sessions_(config.max_sessions),
       pool_(workerCount(config.workers), config.max_queued_tasks),
+      store_(std::move(store)),
       trajectory_budget_(std::make_shared<TrajectoryBudget>(config.max_trajectory_points_total)) {
   reaper_ = std::thread([this] { reaperLoop(); });
 }
@@ -91,8 +92,8 @@ bool Service::validVehicleId(const std::string& id) {
   return true;
 }
 
-Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
-  if (!ready_) return makeError(ErrorKind::kUnavailable, "server is shutting down");
+Outcome<std::shared_ptr<Slot>> Service::buildSlot(const SessionSpec& spec, std::int64_t created_utc_ns,
+                                                  EstimatorOptions* options_out) {
   if (!validVehicleId(spec.vehicle_id)) {
     return makeError(ErrorKind::kInvalidValue, "vehicle_id must be 1-64 characters of [A-Za-z0-9._-]",
                      "vehicle_id");
@@ -128,24 +129,47 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   if (!(settings.idle_timeout_s > 0.0 && settings.idle_timeout_s <= 1e6)) {
     return makeError(ErrorKind::kInvalidValue, "idle_timeout_s must be in (0, 1e6] s", "idle_timeout_s");
   }
-  Outcome<std::unique_ptr<Session>> s = Session::create(spec.vehicle_id, options, settings, utcNowNs());
+  Outcome<std::unique_ptr<Session>> s = Session::create(spec.vehicle_id, options, settings, created_utc_ns);
   if (!s.ok()) return s.error();
   auto slot = std::make_shared<Slot>();
   slot->session = std::move(s.value());
   slot->idle_timeout_s = settings.idle_timeout_s;
   slot->last_activity_mono_ns = monoNowNs();
+  *options_out = options;
+  return slot;
+}
+
+Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
+  if (!ready_) return makeError(ErrorKind::kUnavailable, "server is shutting down");
+  EstimatorOptions options;
+  const std::int64_t now_utc_ns = utcNowNs();
+  Outcome<std::shared_ptr<Slot>> built = buildSlot(spec, now_utc_ns, &options);
+  if (!built.ok()) return built.error();
+  std::shared_ptr<Slot> slot = built.value();
+  if (sessions_.find(spec.vehicle_id)) {  // before the store write; insert() below decides races
+    return makeError(ErrorKind::kConflict, "session '" + spec.vehicle_id + "' exists", "vehicle_id");
+  }
   SessionInfo info = slot->session->info();  // not yet shared: safe to read here
   info.options_json = io::estimatorOptionsToJson(options);
+  if (store_) {
+    Result<std::int64_t> key = store_->createSession(spec.vehicle_id, storedSpecJson(info), now_utc_ns);
+    if (!key.ok()) {
+      log(LogLevel::kError, "store_write_failed", spec.vehicle_id, {{"message", key.status().message()}});
+      return makeError(ErrorKind::kUnavailable, "session store write failed: " + key.status().message());
+    }
+    slot->store_key = key.value();
+  }
   slot->shard = pool_.assignShard();
   Outcome<std::shared_ptr<Slot>> ins = sessions_.insert(spec.vehicle_id, slot);
   if (!ins.ok()) {
     pool_.releaseShard(slot->shard);
+    if (store_) (void)store_->eraseSession(slot->store_key);
     return ins.error();
   }
   metrics_.sessions_created.fetch_add(1);
   log(LogLevel::kInfo, "session_created", spec.vehicle_id,
       {{"worker", slot->shard}, {"lag_s", options.lag_s}, {"tau", options.smoothing_latency},
-       {"late_tolerance_s", settings.late_tolerance_s}});
+       {"late_tolerance_s", info.late_tolerance_s}});
   return info;
 }
 
@@ -218,10 +242,12 @@ Outcome<SessionInfo> Service::deleteSession(const std::string& vehicle_id) {
   // deleted again. Batches queued behind the finish answer 404 (closed).
   Outcome<SessionInfo> r = runOn<SessionInfo>(
       slot,
-      [slot](Session& s) -> Outcome<SessionInfo> {
+      [this, slot](Session& s) -> Outcome<SessionInfo> {
         if (slot->closed.load()) return makeError(ErrorKind::kNotFound, "session was closed", "vehicle_id");
-        s.finish(utcNowNs());
+        const std::int64_t now_utc_ns = utcNowNs();
+        s.finish(now_utc_ns);
         slot->closed.store(true);
+        retire(*slot, now_utc_ns);
         return s.info();
       },
       /*force=*/false, TaskCost::kExpensive);
@@ -246,7 +272,19 @@ Outcome<std::vector<EstimateOut>> Service::trajectory(const std::string& vehicle
   if (from_ns > to_ns) return makeError(ErrorKind::kInvalidValue, "from is after to", "from");
   ServiceError err;
   std::shared_ptr<Slot> slot = lookup(vehicle_id, false, &err);
-  if (!slot) return err;
+  if (!slot) {
+    std::shared_ptr<const Retained> r;
+    {
+      std::lock_guard<std::mutex> lock(retained_mu_);
+      if (const auto it = retained_.find(vehicle_id); it != retained_.end()) r = it->second;
+    }
+    if (!r) return err;
+    std::vector<EstimateOut> out;
+    for (const EstimateOut& e : kind == TrajectoryKind::kRealtime ? r->realtime : r->smoothed) {
+      if (e.estimate.t_ns >= from_ns && e.estimate.t_ns <= to_ns) out.push_back(e);
+    }
+    return out;
+  }
   return runOn<std::vector<EstimateOut>>(
       slot,
       [=](Session& s) -> Outcome<std::vector<EstimateOut>> { return s.trajectory(kind, from_ns, to_ns); },
@@ -261,7 +299,16 @@ std::string Service::metricsText() const {
   g.trajectory_points_cap = trajectory_budget_->cap();
   for (int w = 0; w < pool_.size(); ++w) g.worker_queue_depth.push_back(pool_.queued(w));
   g.ready = ready_;
-  return metrics_.prometheus(g);
+  std::string text = metrics_.prometheus(g);
+  if (store_) {
+    const SessionStore::Counters c = store_->counters();
+    text += "# TYPE rtfgo_store_batches_written_total counter\nrtfgo_store_batches_written_total " +
+            std::to_string(c.batches_written) + "\n";
+    text += "# TYPE rtfgo_store_bytes_written_total counter\nrtfgo_store_bytes_written_total " +
+            std::to_string(c.bytes_written) + "\n";
+    text += "# TYPE rtfgo_store_commits_total counter\nrtfgo_store_commits_total " + std::to_string(c.commits) + "\n";
+  }
+  return text;
 }
 
 void Service::closeSlot(const std::shared_ptr<Slot>& slot, const char* why) {
@@ -273,6 +320,7 @@ void Service::closeSlot(const std::shared_ptr<Slot>& slot, const char* why) {
 }
 
 void Service::reaperLoop() {
+  std::int64_t last_prune_mono_ns = monoNowNs();
   std::unique_lock<std::mutex> lock(reaper_mu_);
   while (!stopping_) {
     reaper_cv_.wait_for(lock, std::chrono::milliseconds(250));
@@ -283,9 +331,22 @@ void Service::reaperLoop() {
       metrics_.sessions_idle_closed.fetch_add(1);
       log(LogLevel::kInfo, "session_idle_closed", id);
       pool_.submit(
-          slot->shard, slot.get(), [slot] { slot->session->finish(utcNowNs()); }, TaskCost::kExpensive,
-          /*force=*/true);
+          slot->shard, slot.get(),
+          [this, slot] {
+            const std::int64_t now_utc_ns = utcNowNs();
+            slot->session->finish(now_utc_ns);
+            retire(*slot, now_utc_ns);
+          },
+          TaskCost::kExpensive, /*force=*/true);
       pool_.releaseShard(slot->shard);
+    }
+    // Retention is in hours or days: a check every few seconds is plenty.
+    const std::int64_t now_mono_ns = monoNowNs();
+    if (now_mono_ns - last_prune_mono_ns >= 5 * 1000000000LL) {
+      last_prune_mono_ns = now_mono_ns;
+      lock.unlock();
+      pruneRetained(utcNowNs());
+      lock.lock();
     }
   }
 }

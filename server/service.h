@@ -11,6 +11,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -24,22 +25,32 @@
 #include "server/server_config.h"
 #include "server/service_types.h"
 #include "server/session_manager.h"
+#include "server/session_store.h"
 #include "server/worker_pool.h"
 
 namespace rtfgo::server {
 
 class Service {
  public:
-  // Config must be valid (ServerConfig::validate()); logger may be nullptr (silent).
-  Service(const ServerConfig& config, Logger* logger);
+  // Config must be valid (ServerConfig::validate()); logger may be nullptr
+  // (silent). store: where sessions and accepted batches are kept (nullptr =
+  // memory only); call recover() before serving.
+  Service(const ServerConfig& config, Logger* logger, std::unique_ptr<SessionStore> store = nullptr);
   ~Service();  // shutdown()
   Service(const Service&) = delete;
   Service& operator=(const Service&) = delete;
 
+  // Rebuilds the stored sessions by replaying their batches in arrival order
+  // (open ones resume with their last seq and idempotency cache; ended ones
+  // within retention_s keep their trajectories), prunes the rest. Errors: the
+  // store cannot be read. A session that cannot be rebuilt is logged and skipped.
+  Status recover();
+
   Outcome<SessionInfo> createSession(const SessionSpec& spec);
   Outcome<SessionInfo> getSession(const std::string& vehicle_id);
   std::vector<SessionInfo> listSessions();
-  // Flushes and finishes the smoother, then removes the session.
+  // Flushes and finishes the smoother, then removes the session (its
+  // trajectories stay queryable for retention_s).
   Outcome<SessionInfo> deleteSession(const std::string& vehicle_id);
 
   using IngestCallback = std::function<void(const Outcome<IngestAck>&)>;
@@ -53,6 +64,7 @@ class Service {
   Outcome<IngestAck> ingest(const std::string& vehicle_id, IngestBatch batch);
 
   Outcome<EstimateOut> estimate(const std::string& vehicle_id, std::optional<TimeNs> t_ns);
+  // An open session's, else a deleted / idle-closed one's within retention_s.
   Outcome<std::vector<EstimateOut>> trajectory(const std::string& vehicle_id, TrajectoryKind kind,
                                                TimeNs from_ns, TimeNs to_ns);
 
@@ -77,6 +89,21 @@ class Service {
   Outcome<R> runOn(const std::shared_ptr<Slot>& slot, std::function<Outcome<R>(Session&)> fn, bool force,
                    TaskCost cost = TaskCost::kCheap);
   void closeSlot(const std::shared_ptr<Slot>& slot, const char* why);
+  // Session options and settings validated, the session built (not yet shared).
+  Outcome<std::shared_ptr<Slot>> buildSlot(const SessionSpec& spec, std::int64_t created_utc_ns,
+                                           EstimatorOptions* options);
+  // On the slot's worker, after its session finished: keeps its trajectories
+  // for retention_s and marks it ended in the store.
+  void retire(Slot& slot, std::int64_t ended_utc_ns);
+  void pruneRetained(std::int64_t now_utc_ns);
+  // What the store keeps of a session's creation: its effective options and
+  // settings (a replay must not depend on the server's defaults at restart).
+  static std::string storedSpecJson(const SessionInfo& info);
+  static Result<SessionSpec> parseStoredSpec(const std::string& vehicle_id, const std::string& spec_json);
+  struct Retained {
+    std::vector<EstimateOut> realtime, smoothed;
+    std::int64_t ended_utc_ns = 0;
+  };
   void reaperLoop();
   void log(LogLevel l, const std::string& event, const std::string& vehicle_id,
            std::initializer_list<std::pair<const char*, nlohmann::json>> fields = {});
@@ -86,11 +113,14 @@ class Service {
   Metrics metrics_;
   SessionManager sessions_;
   WorkerPool pool_;
+  std::unique_ptr<SessionStore> store_;  // nullptr = memory only
   std::shared_ptr<TrajectoryBudget> trajectory_budget_;  // shared with the sessions (they may outlive their map entry)
   std::atomic<bool> ready_{true};
   std::mutex reaper_mu_;
   std::condition_variable reaper_cv_;
   bool stopping_ = false;
+  std::mutex retained_mu_;
+  std::map<std::string, std::shared_ptr<const Retained>> retained_;  // ended sessions by vehicle id
   std::thread reaper_;
 };
 

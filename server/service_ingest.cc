@@ -7,49 +7,12 @@
 #include <cmath>
 #include <future>
 
+#include "server/batch_codec.h"
 #include "server/clock.h"
 
 namespace rtfgo::server {
 
 namespace {
-
-// FNV-1a over the batch content (retry detection; collisions only matter for a
-// client that reuses a seq with other data, which we then fail to flag as 409).
-struct Fnv {
-  std::uint64_t h = 1469598103934665603ULL;
-  void add(const void* p, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ULL;
-  }
-  void add(double v) { add(&v, sizeof v); }
-  void add(std::int64_t v) { add(&v, sizeof v); }
-  void add(const Eigen::Vector3d& v) { add(v.data(), 3 * sizeof(double)); }
-  void add(const Eigen::Matrix3d& m) { add(m.data(), 9 * sizeof(double)); }
-};
-
-std::uint64_t digestOf(const IngestBatch& b) {
-  Fnv f;
-  for (const ImuSample& s : b.imu) {
-    f.add(s.t_ns);
-    f.add(s.f_b);
-    f.add(s.w_b);
-  }
-  f.add(static_cast<std::int64_t>(-1));
-  for (const GnssFix& g : b.gnss) {
-    f.add(g.t_ns);
-    f.add(g.lat_deg);
-    f.add(g.lon_deg);
-    f.add(g.h_m);
-    f.add(g.cov_enu_m2);
-    f.add(static_cast<std::int64_t>(g.quality * 1000 + g.num_sats));
-    if (g.has_velocity) {
-      f.add(g.v_enu_mps);
-      f.add(g.cov_v_enu_m2ps2);
-    }
-  }
-  f.add(static_cast<std::int64_t>(b.end_of_stream));
-  return f.h;
-}
 
 // The estimator's own plausibility limits (estimator/sample_checks.cc): a
 // sample it would refuse is refused at ingest, in the batch's own answer,
@@ -145,7 +108,7 @@ void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, Inges
                                                            std::to_string(config_.max_queued_samples) + ")"));
   }
   slot->last_activity_mono_ns = monoNowNs();
-  batch.digest = digestOf(batch);
+  batch.digest = batchDigest(batch);
   auto shared_batch = std::make_shared<IngestBatch>(std::move(batch));
   auto apply = [this, slot, shared_batch, done, n](bool* answered) {
     const std::int64_t start = monoNowNs();
@@ -155,6 +118,20 @@ void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, Inges
       *answered = true;
       done(Outcome<IngestAck>(makeError(ErrorKind::kNotFound, "session was closed", "vehicle_id")));
       return;
+    }
+    // Stored before it is applied (and so before its ack): a batch the store
+    // could not take is refused whole (503, retried by clients), never
+    // acknowledged and then lost in a restart.
+    if (store_ && slot->store_key > 0 && slot->session->wouldApply(*shared_batch)) {
+      const StoredBatch stored{shared_batch->seq, shared_batch->receive_utc_ns, encodeBatch(*shared_batch)};
+      if (Status w = store_->appendBatch(slot->store_key, stored); !w.ok()) {
+        log(LogLevel::kError, "store_write_failed", slot->session->vehicleId(), {{"message", w.message()}});
+        metrics_.countError(ErrorKind::kUnavailable);
+        metrics_.batches_rejected.fetch_add(1);
+        *answered = true;
+        done(Outcome<IngestAck>(makeError(ErrorKind::kUnavailable, "session store write failed: " + w.message())));
+        return;
+      }
     }
     std::vector<std::pair<double, double>> updates;
     Outcome<IngestAck> ack = slot->session->ingest(*shared_batch, start, &updates);

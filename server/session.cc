@@ -155,6 +155,10 @@ Outcome<IngestAck> Session::ingest(const IngestBatch& batch, std::int64_t start_
   return ack;
 }
 
+bool Session::wouldApply(const IngestBatch& batch) const {
+  return acks_.find(batch.seq) == acks_.end() && !checkSeqAndTimes(batch) && !finished_;
+}
+
 void Session::release(bool flush_all, std::vector<Rejection>* rejected,
                       std::vector<std::pair<double, double>>* updates) {
   // Merge horizon: data older than the newest sample minus the tolerance is final.

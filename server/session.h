@@ -51,6 +51,9 @@ class Session {
   // (solve time, total time), s.
   Outcome<IngestAck> ingest(const IngestBatch& batch, std::int64_t start_mono_ns,
                             std::vector<std::pair<double, double>>* updates);
+  // True if ingest(batch) would apply it (not a retry, not refused, not
+  // finished): the batches the service stores before applying them.
+  bool wouldApply(const IngestBatch& batch) const;
   // Current estimate at the newest processed IMU time, or at t_ns (<= that + 0.1 s).
   Outcome<EstimateOut> estimate(std::optional<TimeNs> t_ns) const;
   // Stored estimates with from_ns <= t <= to_ns, time order.

@@ -23,6 +23,7 @@ struct Slot {
   std::atomic<bool> closed{false};      // removed from the manager; tasks answer 404
   std::atomic<std::size_t> held_fixes{0};  // fixes in its reorder window after its last batch
   double idle_timeout_s = 300.0;
+  std::int64_t store_key = 0;           // the session store's id (0 = not stored)
 };
 
 class SessionManager {

@@ -39,8 +39,8 @@ TEST(ServerSigterm, ServesThenExitsCleanlyOnSigterm) {
   if (pid == 0) {
     dup2(out[1], STDOUT_FILENO);
     close(out[0]);
-    execl(bin.c_str(), bin.c_str(), "--http-port", "0", "--log-level", "warn", "--workers", "1",
-          static_cast<char*>(nullptr));
+    execl(bin.c_str(), bin.c_str(), "--http-port", "0", "--log-level", "warn", "--workers", "1", "--data-dir",
+          "none", static_cast<char*>(nullptr));
     _exit(127);
   }
   close(out[1]);

@@ -1,0 +1,153 @@
+// Service (service.h), durability: what the session store keeps of a session,
+// the replay of stored sessions at start, and the retention of ended
+// sessions' trajectories. The writes on the hot path (every accepted batch,
+// before its ack) are in service_ingest.cc.
+#include <nlohmann/json.hpp>
+
+#include "server/batch_codec.h"
+#include "server/clock.h"
+#include "server/service.h"
+
+namespace rtfgo::server {
+
+std::string Service::storedSpecJson(const SessionInfo& info) {
+  nlohmann::json j;
+  j["options"] = nlohmann::json::parse(info.options_json, nullptr, false);
+  j["late_tolerance_s"] = info.late_tolerance_s;
+  j["idle_timeout_s"] = info.idle_timeout_s;
+  return j.dump();
+}
+
+Result<SessionSpec> Service::parseStoredSpec(const std::string& vehicle_id, const std::string& spec_json) {
+  const nlohmann::json j = nlohmann::json::parse(spec_json, nullptr, false);
+  if (!j.is_object() || !j.contains("options") || !j["options"].is_object() ||
+      !j.value("late_tolerance_s", nlohmann::json()).is_number() ||
+      !j.value("idle_timeout_s", nlohmann::json()).is_number()) {
+    return Status(StatusCode::kParseError, "stored session spec is malformed");
+  }
+  SessionSpec spec;
+  spec.vehicle_id = vehicle_id;
+  spec.options_json = j["options"].dump();
+  spec.late_tolerance_s = j["late_tolerance_s"].get<double>();
+  spec.idle_timeout_s = j["idle_timeout_s"].get<double>();
+  return spec;
+}
+
+Status Service::recover() {
+  if (!store_) return Status::Ok();
+  const std::int64_t start_mono_ns = monoNowNs();
+  const std::int64_t now_utc_ns = utcNowNs();
+  const std::int64_t cutoff_utc_ns = now_utc_ns - static_cast<std::int64_t>(config_.retention_s * 1e9);
+  Result<std::size_t> pruned = store_->pruneEndedBefore(cutoff_utc_ns);
+  if (!pruned.ok()) return pruned.status();
+  Result<std::vector<StoredSession>> all = store_->loadAll();
+  if (!all.ok()) return all.status();
+  std::size_t open = 0, ended = 0, skipped = 0, batches = 0;
+  for (const StoredSession& stored : all.value()) {
+    auto skip = [&](const std::string& why) {
+      ++skipped;
+      log(LogLevel::kError, "session_not_recovered", stored.vehicle_id, {{"store_key", stored.key}, {"message", why}});
+    };
+    Result<SessionSpec> spec = parseStoredSpec(stored.vehicle_id, stored.spec_json);
+    if (!spec.ok()) {
+      skip(spec.status().message());
+      continue;
+    }
+    EstimatorOptions options;
+    Outcome<std::shared_ptr<Slot>> built = buildSlot(spec.value(), stored.created_utc_ns, &options);
+    if (!built.ok()) {
+      skip(built.error().message);
+      continue;
+    }
+    std::shared_ptr<Slot> slot = built.value();
+    slot->store_key = stored.key;
+    // The original order through the same code: the same smoother, reorder
+    // window, last seq and idempotency cache as before the restart.
+    bool intact = true;
+    for (const StoredBatch& sb : stored.batches) {
+      Result<IngestBatch> b = decodeBatch(sb.payload);
+      if (!b.ok()) {
+        skip("batch seq " + std::to_string(sb.seq) + ": " + b.status().message());
+        intact = false;
+        break;
+      }
+      b->seq = sb.seq;
+      b->digest = batchDigest(b.value());
+      b->receive_utc_ns = sb.receive_utc_ns;
+      b->receive_mono_ns = monoNowNs();
+      (void)slot->session->ingest(b.value(), b->receive_mono_ns, nullptr);
+      ++batches;
+    }
+    if (!intact) continue;
+    slot->held_fixes.store(slot->session->heldFixes());
+    if (stored.ended_utc_ns) {
+      slot->session->finish(*stored.ended_utc_ns);
+      retire(*slot, *stored.ended_utc_ns);
+      ++ended;
+      continue;
+    }
+    slot->shard = pool_.assignShard();
+    Outcome<std::shared_ptr<Slot>> ins = sessions_.insert(stored.vehicle_id, slot);
+    if (!ins.ok()) {
+      pool_.releaseShard(slot->shard);
+      skip(ins.error().message);
+      continue;
+    }
+    ++open;
+  }
+  log(LogLevel::kInfo, "sessions_recovered", "",
+      {{"open", open},
+       {"ended", ended},
+       {"skipped", skipped},
+       {"batches", batches},
+       {"pruned", pruned.value()},
+       {"seconds", nsToS(monoNowNs() - start_mono_ns)}});
+  return Status::Ok();
+}
+
+void Service::retire(Slot& slot, std::int64_t ended_utc_ns) {
+  auto r = std::make_shared<Retained>();
+  const TimeNs lo = std::numeric_limits<TimeNs>::min(), hi = std::numeric_limits<TimeNs>::max();
+  r->realtime = slot.session->trajectory(TrajectoryKind::kRealtime, lo, hi);
+  r->smoothed = slot.session->trajectory(TrajectoryKind::kSmoothed, lo, hi);
+  r->ended_utc_ns = ended_utc_ns;
+  const std::string& id = slot.session->vehicleId();
+  if (config_.retention_s > 0.0) {
+    std::lock_guard<std::mutex> lock(retained_mu_);
+    retained_[id] = std::move(r);
+    // Bounded like the open sessions: the oldest ended ones go first.
+    while (retained_.size() > config_.max_sessions) {
+      auto oldest = retained_.begin();
+      for (auto it = retained_.begin(); it != retained_.end(); ++it) {
+        if (it->second->ended_utc_ns < oldest->second->ended_utc_ns) oldest = it;
+      }
+      retained_.erase(oldest);
+    }
+  }
+  if (store_ && slot.store_key > 0) {
+    // Not fatal: the session then comes back open after a restart and is
+    // closed again by the idle reaper.
+    if (Status s = store_->markEnded(slot.store_key, ended_utc_ns); !s.ok()) {
+      log(LogLevel::kError, "store_write_failed", id, {{"message", s.message()}});
+    }
+  }
+}
+
+void Service::pruneRetained(std::int64_t now_utc_ns) {
+  const std::int64_t cutoff_utc_ns = now_utc_ns - static_cast<std::int64_t>(config_.retention_s * 1e9);
+  {
+    std::lock_guard<std::mutex> lock(retained_mu_);
+    for (auto it = retained_.begin(); it != retained_.end();) {
+      it = it->second->ended_utc_ns < cutoff_utc_ns ? retained_.erase(it) : std::next(it);
+    }
+  }
+  if (!store_) return;
+  Result<std::size_t> n = store_->pruneEndedBefore(cutoff_utc_ns);
+  if (!n.ok()) {
+    log(LogLevel::kError, "store_prune_failed", "", {{"message", n.status().message()}});
+  } else if (n.value() > 0) {
+    log(LogLevel::kInfo, "sessions_pruned", "", {{"count", n.value()}});
+  }
+}
+
+}  // namespace rtfgo::server

@@ -1,0 +1,278 @@
+#include "server/sqlite_store.h"
+
+#include <sqlite3.h>
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <map>
+
+namespace rtfgo::server {
+
+namespace {
+
+// Bumped when the tables change; an older file is refused rather than misread.
+constexpr int kSchemaVersion = 1;
+
+const char* kSchema = R"sql(
+CREATE TABLE IF NOT EXISTS sessions (
+  key INTEGER PRIMARY KEY AUTOINCREMENT,
+  vehicle_id TEXT NOT NULL,
+  spec_json TEXT NOT NULL,
+  created_utc_ns INTEGER NOT NULL,
+  ended_utc_ns INTEGER
+);
+CREATE TABLE IF NOT EXISTS batches (
+  session_key INTEGER NOT NULL REFERENCES sessions(key) ON DELETE CASCADE,
+  seq INTEGER NOT NULL,
+  receive_utc_ns INTEGER NOT NULL,
+  payload BLOB NOT NULL
+);
+CREATE INDEX IF NOT EXISTS batches_by_session ON batches(session_key);
+CREATE INDEX IF NOT EXISTS sessions_by_end ON sessions(ended_utc_ns);
+)sql";
+
+// seq is a uint64 (up to 2^64-1); SQLite integers are int64: stored bit for bit.
+sqlite3_int64 toDb(std::uint64_t v) {
+  sqlite3_int64 out = 0;
+  std::memcpy(&out, &v, sizeof out);
+  return out;
+}
+std::uint64_t fromDb(sqlite3_int64 v) {
+  std::uint64_t out = 0;
+  std::memcpy(&out, &v, sizeof out);
+  return out;
+}
+
+// Resets a prepared statement whatever way the scope is left.
+struct Reset {
+  sqlite3_stmt* s;
+  ~Reset() {
+    sqlite3_reset(s);
+    sqlite3_clear_bindings(s);
+  }
+};
+
+}  // namespace
+
+struct SqliteStore::Statements {
+  sqlite3_stmt* create = nullptr;
+  sqlite3_stmt* append = nullptr;
+  sqlite3_stmt* end = nullptr;
+  sqlite3_stmt* erase = nullptr;
+  sqlite3_stmt* sessions = nullptr;
+  sqlite3_stmt* batches = nullptr;
+  sqlite3_stmt* prune = nullptr;
+  ~Statements() {
+    for (sqlite3_stmt* s : {create, append, end, erase, sessions, batches, prune}) sqlite3_finalize(s);
+  }
+};
+
+Status SqliteStoreOptions::validate() const {
+  if (!(busy_timeout_s >= 0.0 && busy_timeout_s <= 600.0)) {
+    return Status(StatusCode::kInvalidArgument, "busy_timeout_s must be in [0, 600] s");
+  }
+  return Status::Ok();
+}
+
+Result<SqliteStoreOptions::Sync> parseSqliteSync(const std::string& name) {
+  if (name == "full") return SqliteStoreOptions::Sync::kFull;
+  if (name == "normal") return SqliteStoreOptions::Sync::kNormal;
+  return Status(StatusCode::kInvalidArgument, "store_synchronous must be \"full\" or \"normal\", not \"" + name + "\"");
+}
+
+SqliteStore::SqliteStore(std::string path, sqlite3* db)
+    : path_(std::move(path)), db_(db), st_(std::make_unique<Statements>()) {}
+
+SqliteStore::~SqliteStore() {
+  st_.reset();  // statements before the connection
+  sqlite3_close(db_);
+}
+
+Status SqliteStore::error(const std::string& what) const {
+  return Status(StatusCode::kIoError, "session store " + path_ + ": " + what + ": " + sqlite3_errmsg(db_));
+}
+
+Status SqliteStore::exec(const char* sql) {
+  char* msg = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &msg) == SQLITE_OK) return Status::Ok();
+  const std::string m = msg != nullptr ? msg : sqlite3_errmsg(db_);
+  sqlite3_free(msg);
+  return Status(StatusCode::kIoError, "session store " + path_ + ": " + m);
+}
+
+Result<std::unique_ptr<SqliteStore>> SqliteStore::open(const std::string& dir, const SqliteStoreOptions& options) {
+  if (Status v = options.validate(); !v.ok()) return v;
+  if (dir.empty()) return Status(StatusCode::kInvalidArgument, "session store: empty data dir");
+  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) {
+    return Status(StatusCode::kIoError, "session store: cannot create data dir " + dir + ": " + std::strerror(errno));
+  }
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    return Status(StatusCode::kIoError, "session store: " + dir + " is not a directory");
+  }
+  const std::string path = dir + "/sessions.db";
+  sqlite3* db = nullptr;
+  const int rc = sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX,
+                                 nullptr);
+  std::unique_ptr<SqliteStore> store(new SqliteStore(path, db));  // closes db on every path below
+  if (rc != SQLITE_OK) return store->error("cannot open");
+  if (Status s = store->init(options); !s.ok()) return s;
+  return store;
+}
+
+Status SqliteStore::init(const SqliteStoreOptions& options) {
+  sqlite3_extended_result_codes(db_, 1);
+  sqlite3_busy_timeout(db_, static_cast<int>(std::lround(options.busy_timeout_s * 1000.0)));
+  // The first statement reads the header: a file that is not a database fails here.
+  if (Status s = exec("PRAGMA locking_mode=EXCLUSIVE; PRAGMA journal_mode=WAL;"); !s.ok()) return s;
+  const char* sync = options.synchronous == SqliteStoreOptions::Sync::kFull ? "PRAGMA synchronous=FULL;"
+                                                                            : "PRAGMA synchronous=NORMAL;";
+  if (Status s = exec(sync); !s.ok()) return s;
+  if (Status s = exec("PRAGMA foreign_keys=ON;"); !s.ok()) return s;
+  // A write takes the exclusive lock now: a second server fails at open, not at its first batch.
+  if (Status s = exec("BEGIN IMMEDIATE;"); !s.ok()) return s;
+  if (Status s = exec(kSchema); !s.ok()) {
+    (void)exec("ROLLBACK;");
+    return s;
+  }
+  int version = 0;
+  {
+    sqlite3_stmt* v = nullptr;
+    if (sqlite3_prepare_v2(db_, "PRAGMA user_version;", -1, &v, nullptr) != SQLITE_OK) return error("schema");
+    if (sqlite3_step(v) == SQLITE_ROW) version = sqlite3_column_int(v, 0);
+    sqlite3_finalize(v);
+  }
+  if (version == 0) {
+    const std::string set = "PRAGMA user_version=" + std::to_string(kSchemaVersion) + ";";
+    if (Status s = exec(set.c_str()); !s.ok()) return s;
+  } else if (version != kSchemaVersion) {
+    (void)exec("ROLLBACK;");
+    return Status(StatusCode::kFailedPrecondition, "session store " + path_ + ": schema version " +
+                                                       std::to_string(version) + ", this server reads " +
+                                                       std::to_string(kSchemaVersion));
+  }
+  if (Status s = exec("COMMIT;"); !s.ok()) return s;
+
+  const std::pair<sqlite3_stmt**, const char*> sql[] = {
+      {&st_->create, "INSERT INTO sessions(vehicle_id, spec_json, created_utc_ns) VALUES(?1, ?2, ?3)"},
+      {&st_->append, "INSERT INTO batches(session_key, seq, receive_utc_ns, payload) VALUES(?1, ?2, ?3, ?4)"},
+      {&st_->end, "UPDATE sessions SET ended_utc_ns = ?2 WHERE key = ?1"},
+      {&st_->erase, "DELETE FROM sessions WHERE key = ?1"},
+      {&st_->sessions, "SELECT key, vehicle_id, spec_json, created_utc_ns, ended_utc_ns FROM sessions ORDER BY key"},
+      {&st_->batches, "SELECT session_key, seq, receive_utc_ns, payload FROM batches ORDER BY rowid"},
+      {&st_->prune, "DELETE FROM sessions WHERE ended_utc_ns IS NOT NULL AND ended_utc_ns < ?1"},
+  };
+  for (const auto& [stmt, text] : sql) {
+    if (sqlite3_prepare_v3(db_, text, -1, SQLITE_PREPARE_PERSISTENT, stmt, nullptr) != SQLITE_OK) {
+      return error("prepare");
+    }
+  }
+  return Status::Ok();
+}
+
+Result<std::int64_t> SqliteStore::createSession(const std::string& vehicle_id, const std::string& spec_json,
+                                                std::int64_t created_utc_ns) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sqlite3_stmt* s = st_->create;
+  Reset reset{s};
+  sqlite3_bind_text(s, 1, vehicle_id.data(), static_cast<int>(vehicle_id.size()), SQLITE_STATIC);
+  sqlite3_bind_text(s, 2, spec_json.data(), static_cast<int>(spec_json.size()), SQLITE_STATIC);
+  sqlite3_bind_int64(s, 3, created_utc_ns);
+  if (sqlite3_step(s) != SQLITE_DONE) return error("create session");
+  ++counters_.commits;
+  return static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
+}
+
+Status SqliteStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sqlite3_stmt* s = st_->append;
+  Reset reset{s};
+  sqlite3_bind_int64(s, 1, key);
+  sqlite3_bind_int64(s, 2, toDb(batch.seq));
+  sqlite3_bind_int64(s, 3, batch.receive_utc_ns);
+  sqlite3_bind_blob(s, 4, batch.payload.data(), static_cast<int>(batch.payload.size()), SQLITE_STATIC);
+  // Autocommit: the INSERT is its own transaction, committed (and fsynced
+  // under synchronous=FULL) before step returns.
+  if (sqlite3_step(s) != SQLITE_DONE) return error("append batch");
+  ++counters_.batches_written;
+  counters_.bytes_written += batch.payload.size();
+  ++counters_.commits;
+  return Status::Ok();
+}
+
+Status SqliteStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sqlite3_stmt* s = st_->end;
+  Reset reset{s};
+  sqlite3_bind_int64(s, 1, key);
+  sqlite3_bind_int64(s, 2, ended_utc_ns);
+  if (sqlite3_step(s) != SQLITE_DONE) return error("mark session ended");
+  ++counters_.commits;
+  return Status::Ok();
+}
+
+Status SqliteStore::eraseSession(std::int64_t key) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sqlite3_stmt* s = st_->erase;
+  Reset reset{s};
+  sqlite3_bind_int64(s, 1, key);
+  if (sqlite3_step(s) != SQLITE_DONE) return error("erase session");  // batches: ON DELETE CASCADE
+  ++counters_.commits;
+  return Status::Ok();
+}
+
+Result<std::vector<StoredSession>> SqliteStore::loadAll() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<StoredSession> out;
+  std::map<std::int64_t, std::size_t> index;  // key -> position in out
+  {
+    sqlite3_stmt* s = st_->sessions;
+    Reset reset{s};
+    int rc = 0;
+    while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
+      StoredSession ss;
+      ss.key = sqlite3_column_int64(s, 0);
+      ss.vehicle_id = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
+      ss.spec_json = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
+      ss.created_utc_ns = sqlite3_column_int64(s, 3);
+      if (sqlite3_column_type(s, 4) != SQLITE_NULL) ss.ended_utc_ns = sqlite3_column_int64(s, 4);
+      index[ss.key] = out.size();
+      out.push_back(std::move(ss));
+    }
+    if (rc != SQLITE_DONE) return error("load sessions");
+  }
+  sqlite3_stmt* s = st_->batches;
+  Reset reset{s};
+  int rc = 0;
+  while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
+    const auto it = index.find(sqlite3_column_int64(s, 0));
+    if (it == index.end()) continue;  // cannot happen with foreign keys on; tolerated
+    StoredBatch b;
+    b.seq = fromDb(sqlite3_column_int64(s, 1));
+    b.receive_utc_ns = sqlite3_column_int64(s, 2);
+    const void* blob = sqlite3_column_blob(s, 3);
+    b.payload.assign(static_cast<const char*>(blob), static_cast<std::size_t>(sqlite3_column_bytes(s, 3)));
+    out[it->second].batches.push_back(std::move(b));
+  }
+  if (rc != SQLITE_DONE) return error("load batches");
+  return out;
+}
+
+Result<std::size_t> SqliteStore::pruneEndedBefore(std::int64_t cutoff_utc_ns) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sqlite3_stmt* s = st_->prune;
+  Reset reset{s};
+  sqlite3_bind_int64(s, 1, cutoff_utc_ns);
+  if (sqlite3_step(s) != SQLITE_DONE) return error("prune");
+  ++counters_.commits;
+  return static_cast<std::size_t>(sqlite3_changes(db_));
+}
+
+SessionStore::Counters SqliteStore::counters() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return counters_;
+}
+
+}  // namespace rtfgo::server

@@ -1,0 +1,75 @@
+// SqliteStore: the SessionStore in one SQLite file, DIR/sessions.db, in WAL
+// mode through SQLite's C API (prepared statements, one connection behind a
+// mutex, one transaction per write).
+//
+// Fsync policy (`synchronous`):
+//  * kFull (default): every commit is fsynced before it returns - an
+//    acknowledged batch survives a process crash and a power loss.
+//  * kNormal: the WAL is fsynced only at checkpoints - a process crash (kill
+//    -9, abort) still loses nothing (the WAL is in the OS's page cache), a
+//    power loss or kernel crash may lose the last transactions before it.
+//
+// The file is opened in exclusive locking mode: a second server on the same
+// data dir is refused at open ("database is locked") instead of interleaving
+// its writes; the OS drops the lock when the holder dies (kill -9 included).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "server/session_store.h"
+
+struct sqlite3;
+struct sqlite3_stmt;
+
+namespace rtfgo::server {
+
+struct SqliteStoreOptions {
+  enum class Sync { kFull, kNormal };
+  Sync synchronous = Sync::kFull;
+  double busy_timeout_s = 2.0;  // waits for a lock held by another connection, s
+
+  Status validate() const;
+};
+
+// "full" / "normal" (case as written) -> Sync; anything else an error.
+Result<SqliteStoreOptions::Sync> parseSqliteSync(const std::string& name);
+
+class SqliteStore final : public SessionStore {
+ public:
+  // Creates DIR (one level) and DIR/sessions.db if missing. Errors name the
+  // path: a parent that does not exist, a file that is not a database, a
+  // database locked by another server.
+  static Result<std::unique_ptr<SqliteStore>> open(const std::string& dir, const SqliteStoreOptions& options = {});
+  ~SqliteStore() override;
+  SqliteStore(const SqliteStore&) = delete;
+  SqliteStore& operator=(const SqliteStore&) = delete;
+
+  Result<std::int64_t> createSession(const std::string& vehicle_id, const std::string& spec_json,
+                                     std::int64_t created_utc_ns) override;
+  Status appendBatch(std::int64_t key, const StoredBatch& batch) override;
+  Status markEnded(std::int64_t key, std::int64_t ended_utc_ns) override;
+  Status eraseSession(std::int64_t key) override;
+  Result<std::vector<StoredSession>> loadAll() override;
+  Result<std::size_t> pruneEndedBefore(std::int64_t cutoff_utc_ns) override;
+  Counters counters() const override;
+
+  const std::string& path() const { return path_; }
+
+ private:
+  struct Statements;
+  SqliteStore(std::string path, sqlite3* db);
+  Status init(const SqliteStoreOptions& options);
+  Status error(const std::string& what) const;  // the connection's last error, naming the file
+  Status exec(const char* sql);
+
+  std::string path_;
+  sqlite3* db_ = nullptr;
+  std::unique_ptr<Statements> st_;
+  mutable std::mutex mu_;  // one statement at a time on the connection
+  Counters counters_;
+};
+
+}  // namespace rtfgo::server

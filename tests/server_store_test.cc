@@ -1,0 +1,297 @@
+// The session store with the real SQLite library (server/sqlite_store.h):
+// append / load / end / prune / erase, the stored batch format, clear errors
+// for a corrupt file, a missing parent directory and a data dir in use; and
+// the service's recovery from it (server/service_recovery.cc): a service
+// rebuilt from the store has the same sessions, last seqs, idempotency cache
+// and trajectories as the one that wrote it.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <string>
+
+#include "io/config_json.h"
+#include "server/batch_codec.h"
+#include "server/service.h"
+#include "server/sqlite_store.h"
+#include "server/test_support.h"
+
+namespace rtfgo::server {
+namespace {
+
+// A fresh directory per test under the test temp dir, removed afterwards.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name) {
+    std::string tmpl = ::testing::TempDir() + "/rtfgo_store_" + name + "_XXXXXX";
+    path_ = mkdtemp(tmpl.data()) != nullptr ? tmpl : "";
+  }
+  ~TempDir() {
+    if (!path_.empty()) (void)std::system(("rm -rf '" + path_ + "'").c_str());
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+IngestBatch sampleBatch(std::uint64_t seq) {
+  IngestBatch b;
+  b.seq = seq;
+  ImuSample s;
+  s.t_ns = 1'000'000'000LL * 1400 + static_cast<TimeNs>(seq) * 10'000'000LL;
+  s.f_b = {0.1, -0.2, -9.79 + 1e-13 * static_cast<double>(seq)};
+  s.w_b = {1e-3, 2e-3, -3e-3};
+  b.imu.push_back(s);
+  GnssFix f;
+  f.t_ns = s.t_ns;
+  f.lat_deg = 22.3 + 1e-9;
+  f.lon_deg = 114.2;
+  f.h_m = 5.5;
+  f.cov_enu_m2 *= 0.01;
+  f.quality = 1;
+  f.num_sats = 17;
+  f.has_velocity = true;
+  f.v_enu_mps = {1.0, 2.0, 0.1};
+  b.gnss.push_back(f);
+  b.end_of_stream = seq % 2 == 0;
+  return b;
+}
+
+TEST(BatchCodec, RoundTripsBitForBitAndRejectsDamage) {
+  const IngestBatch b = sampleBatch(3);
+  const std::string p = encodeBatch(b);
+  Result<IngestBatch> back = decodeBatch(p);
+  ASSERT_TRUE(back.ok()) << back.status().toString();
+  EXPECT_EQ(batchDigest(back.value()), batchDigest(b));
+  EXPECT_EQ(back->imu[0].f_b, b.imu[0].f_b);
+  EXPECT_EQ(back->gnss[0].cov_enu_m2, b.gnss[0].cov_enu_m2);
+  EXPECT_EQ(back->gnss[0].num_sats, 17);
+  EXPECT_TRUE(back->gnss[0].has_velocity);
+  EXPECT_FALSE(decodeBatch(p.substr(0, p.size() - 1)).ok());
+  EXPECT_FALSE(decodeBatch(p + "x").ok());
+  EXPECT_FALSE(decodeBatch("").ok());
+  std::string other = p;
+  other[0] = 9;  // another version
+  EXPECT_NE(decodeBatch(other).status().message().find("version"), std::string::npos);
+  std::string huge = p;
+  huge[2] = '\xff';  // a corrupted count: an error, not a giant allocation
+  huge[3] = '\xff';
+  EXPECT_FALSE(decodeBatch(huge).ok());
+}
+
+TEST(SqliteStore, AppendLoadEndPruneErase) {
+  TempDir dir("basic");
+  ASSERT_FALSE(dir.path().empty());
+  {
+    Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path());
+    ASSERT_TRUE(s.ok()) << s.status().toString();
+    SqliteStore& st = *s.value();
+    Result<std::int64_t> a = st.createSession("car-a", R"({"x":1})", 100);
+    Result<std::int64_t> b = st.createSession("car-b", R"({"x":2})", 200);
+    Result<std::int64_t> c = st.createSession("car-a", R"({"x":3})", 300);  // the same vehicle again
+    ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+    EXPECT_NE(a.value(), c.value());
+    const std::uint64_t big = std::numeric_limits<std::uint64_t>::max();
+    ASSERT_TRUE(st.appendBatch(a.value(), {1, 11, "one"}).ok());
+    ASSERT_TRUE(st.appendBatch(b.value(), {1, 12, std::string("b\0b", 3)}).ok());
+    ASSERT_TRUE(st.appendBatch(a.value(), {big, 13, "max"}).ok());
+    ASSERT_TRUE(st.appendBatch(a.value(), {2, 14, "two"}).ok());  // arrival order, not seq order
+    ASSERT_TRUE(st.appendBatch(c.value(), {1, 15, "c"}).ok());
+    ASSERT_TRUE(st.markEnded(a.value(), 1000).ok());
+    ASSERT_TRUE(st.markEnded(b.value(), 5000).ok());
+    EXPECT_EQ(st.counters().batches_written, 5u);
+    EXPECT_EQ(st.counters().bytes_written, 3u + 3u + 3u + 3u + 1u);
+  }
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path());  // reopened: everything is there
+  ASSERT_TRUE(s.ok()) << s.status().toString();
+  Result<std::vector<StoredSession>> all = s.value()->loadAll();
+  ASSERT_TRUE(all.ok()) << all.status().toString();
+  ASSERT_EQ(all->size(), 3u);
+  const StoredSession& a = all.value()[0];
+  EXPECT_EQ(a.vehicle_id, "car-a");
+  EXPECT_EQ(a.spec_json, R"({"x":1})");
+  EXPECT_EQ(a.created_utc_ns, 100);
+  ASSERT_TRUE(a.ended_utc_ns.has_value());
+  EXPECT_EQ(*a.ended_utc_ns, 1000);
+  ASSERT_EQ(a.batches.size(), 3u);
+  EXPECT_EQ(a.batches[0].payload, "one");
+  EXPECT_EQ(a.batches[1].seq, std::numeric_limits<std::uint64_t>::max());
+  EXPECT_EQ(a.batches[1].receive_utc_ns, 13);
+  EXPECT_EQ(a.batches[2].seq, 2u);
+  EXPECT_EQ(all.value()[1].batches.at(0).payload, std::string("b\0b", 3));
+  EXPECT_FALSE(all.value()[2].ended_utc_ns.has_value());
+
+  Result<std::size_t> pruned = s.value()->pruneEndedBefore(2000);  // car-a (ended 1000) only
+  ASSERT_TRUE(pruned.ok());
+  EXPECT_EQ(pruned.value(), 1u);
+  ASSERT_TRUE(s.value()->eraseSession(all.value()[2].key).ok());
+  all = s.value()->loadAll();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 1u);
+  EXPECT_EQ(all.value()[0].vehicle_id, "car-b");
+  EXPECT_EQ(all.value()[0].batches.size(), 1u);
+}
+
+TEST(SqliteStore, ClearErrors) {
+  TempDir dir("errors");
+  ASSERT_FALSE(dir.path().empty());
+  // A parent that does not exist.
+  Result<std::unique_ptr<SqliteStore>> missing = SqliteStore::open(dir.path() + "/no/such/dir");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("cannot create data dir"), std::string::npos)
+      << missing.status().message();
+  // A file that is not a database.
+  const std::string corrupt = dir.path() + "/corrupt";
+  ASSERT_EQ(mkdir(corrupt.c_str(), 0755), 0);
+  std::ofstream(corrupt + "/sessions.db", std::ios::binary) << std::string(8192, 'x');
+  Result<std::unique_ptr<SqliteStore>> bad = SqliteStore::open(corrupt);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("not a database"), std::string::npos) << bad.status().message();
+  EXPECT_NE(bad.status().message().find(corrupt + "/sessions.db"), std::string::npos);
+  // A data dir in use by another server.
+  Result<std::unique_ptr<SqliteStore>> first = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 0.0});
+  ASSERT_TRUE(first.ok()) << first.status().toString();
+  Result<std::unique_ptr<SqliteStore>> second = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kFull, 0.0});
+  ASSERT_FALSE(second.ok());
+  EXPECT_NE(second.status().message().find("locked"), std::string::npos) << second.status().message();
+  EXPECT_FALSE(parseSqliteSync("FULLER").ok());
+}
+
+// --- recovery through the service ---
+
+struct Run {
+  ServerConfig config;
+  std::unique_ptr<Service> service;
+};
+
+ServerConfig recoveryConfig() {
+  ServerConfig c;
+  c.workers = 1;
+  c.late_tolerance_s = 0.0;
+  c.max_seq_jump = 16;
+  return c;
+}
+
+std::unique_ptr<Service> openService(const std::string& dir, const ServerConfig& c) {
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir, {SqliteStoreOptions::Sync::kNormal, 2.0});
+  if (!s.ok()) {
+    ADD_FAILURE() << s.status().toString();
+    return nullptr;
+  }
+  auto svc = std::make_unique<Service>(c, nullptr, std::move(s.value()));
+  const Status r = svc->recover();
+  EXPECT_TRUE(r.ok()) << r.toString();
+  return svc;
+}
+
+std::vector<EstimateOut> all(Service& s, const std::string& id, TrajectoryKind k) {
+  Outcome<std::vector<EstimateOut>> t =
+      s.trajectory(id, k, std::numeric_limits<TimeNs>::min(), std::numeric_limits<TimeNs>::max());
+  EXPECT_TRUE(t.ok()) << t.error().message;
+  return t.value();
+}
+
+void expectSame(const std::vector<EstimateOut>& a, const std::vector<EstimateOut>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].estimate.t_ns, b[i].estimate.t_ns);
+    EXPECT_EQ(a[i].estimate.p_w_b, b[i].estimate.p_w_b) << i;  // bit for bit: the same inputs in the same order
+  }
+}
+
+TEST(ServiceRecovery, RestartRebuildsSessionsSeqsAndTrajectories) {
+  TempDir dir("recovery");
+  ASSERT_FALSE(dir.path().empty());
+  const sim::SimData d = sim::simulate(testing::urbanSim(7, 30.0));
+  const EstimatorOptions o = testing::matchedOptions(d);
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  const std::size_t half = batches.size() / 2;
+  SessionSpec open_spec, done_spec;
+  open_spec.vehicle_id = "open";
+  open_spec.options_json = io::estimatorOptionsToJson(o);
+  done_spec = open_spec;
+  done_spec.vehicle_id = "done";
+  ServerConfig c = recoveryConfig();
+  std::vector<EstimateOut> rt_before, sm_done;
+  SessionInfo info_before;
+  {
+    std::unique_ptr<Service> s = openService(dir.path(), c);
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(s->createSession(open_spec).ok());
+    ASSERT_TRUE(s->createSession(done_spec).ok());
+    for (std::size_t i = 0; i < batches.size(); ++i) {
+      if (i < half) {
+        ASSERT_TRUE(s->ingest("open", batches[i]).ok());
+      }
+      IngestBatch b = batches[i];
+      b.end_of_stream = i + 1 == batches.size();
+      ASSERT_TRUE(s->ingest("done", b).ok());
+    }
+    ASSERT_TRUE(s->deleteSession("done").ok());
+    sm_done = all(*s, "done", TrajectoryKind::kSmoothed);  // retained after the delete
+    ASSERT_FALSE(sm_done.empty());
+    rt_before = all(*s, "open", TrajectoryKind::kRealtime);
+    info_before = s->getSession("open").value();
+    s.reset();  // as SIGTERM: the service shuts down; the store has all it acknowledged
+  }
+  std::unique_ptr<Service> s = openService(dir.path(), c);
+  ASSERT_TRUE(s);
+  Outcome<SessionInfo> info = s->getSession("open");
+  ASSERT_TRUE(info.ok());
+  EXPECT_EQ(info->last_seq, info_before.last_seq);
+  EXPECT_EQ(info->imu_accepted, info_before.imu_accepted);
+  expectSame(all(*s, "open", TrajectoryKind::kRealtime), rt_before);
+  expectSame(all(*s, "done", TrajectoryKind::kSmoothed), sm_done);  // ended: trajectory only
+  EXPECT_EQ(s->getSession("done").error().kind, ErrorKind::kNotFound);
+  // A retry of an acknowledged batch is a duplicate, exactly as before the restart.
+  Outcome<IngestAck> dup = s->ingest("open", batches[half - 1]);
+  ASSERT_TRUE(dup.ok());
+  EXPECT_TRUE(dup->duplicate);
+  // A seq jumping past max_seq_jump is refused and moves nothing.
+  IngestBatch jump = batches[half];
+  jump.seq = half + 100;
+  EXPECT_EQ(s->ingest("open", jump).error().kind, ErrorKind::kConflict);
+  EXPECT_EQ(s->getSession("open")->last_seq, info_before.last_seq);
+  // The rest of the stream: the same smoothed trajectory as one uninterrupted run.
+  for (std::size_t i = half; i < batches.size(); ++i) {
+    IngestBatch b = batches[i];
+    b.end_of_stream = i + 1 == batches.size();
+    Outcome<IngestAck> a = s->ingest("open", b);
+    ASSERT_TRUE(a.ok()) << a.error().message;
+    EXPECT_FALSE(a->duplicate);
+  }
+  expectSame(all(*s, "open", TrajectoryKind::kSmoothed), sm_done);
+}
+
+TEST(ServiceRecovery, RetentionPrunesEndedSessions) {
+  TempDir dir("retention");
+  ASSERT_FALSE(dir.path().empty());
+  ServerConfig c = recoveryConfig();
+  const sim::SimData d = sim::simulate(testing::urbanSim(3, 5.0));
+  SessionSpec spec;
+  spec.vehicle_id = "gone";
+  spec.options_json = io::estimatorOptionsToJson(testing::matchedOptions(d));
+  {
+    std::unique_ptr<Service> s = openService(dir.path(), c);
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(s->createSession(spec).ok());
+    for (const IngestBatch& b : testing::makeBatches(d, 10)) ASSERT_TRUE(s->ingest("gone", b).ok());
+    ASSERT_TRUE(s->deleteSession("gone").ok());
+  }
+  c.retention_s = 0.0;  // restarted with no retention: pruned at start
+  std::unique_ptr<Service> s = openService(dir.path(), c);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->trajectory("gone", TrajectoryKind::kRealtime, 0, std::numeric_limits<TimeNs>::max()).error().kind,
+            ErrorKind::kNotFound);
+  s.reset();
+  Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path());
+  ASSERT_TRUE(st.ok());
+  EXPECT_TRUE(st.value()->loadAll()->empty());
+}
+
+}  // namespace
+}  // namespace rtfgo::server
