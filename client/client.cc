@@ -84,9 +84,9 @@ class Client::Impl : public std::enable_shared_from_this<Client::Impl> {
     std::lock_guard<std::mutex> l(seq_mu_);
     return ++seq_[vehicle_id];
   }
-  void resetSeq(const std::string& vehicle_id) {
+  void resetSeq(const std::string& vehicle_id, std::uint64_t last = 0) {
     std::lock_guard<std::mutex> l(seq_mu_);
-    seq_[vehicle_id] = 0;
+    seq_[vehicle_id] = last;
   }
 
   Result<SubscriptionId> subscribe(const std::string& vehicle_id, EstimateKind kind, EstimateCallback cb) {
@@ -106,6 +106,7 @@ class Client::Impl : public std::enable_shared_from_this<Client::Impl> {
     if (kind_ == TransportKind::kHttp && !poller_.joinable()) {
       ClientOptions po = options_;
       po.max_attempts = 1;  // the next poll is the retry
+      po.retry_for_s = 0.0;
       poll_transport_ = client_internal::makeHttpTransport(url_, po);
       poller_ = std::thread([self = shared_from_this()] { self->pollLoop(); });
     }
@@ -270,6 +271,13 @@ Status Client::createSession(const std::string& vehicle_id, const std::string& o
   Status s = impl_->transport().createSession(vehicle_id, body.value());
   if (s.ok()) impl_->resetSeq(vehicle_id);
   return s;
+}
+
+Result<std::uint64_t> Client::resumeSession(const std::string& vehicle_id) {
+  if (Status s = impl_->usable(); !s.ok()) return s;
+  Result<std::uint64_t> last = impl_->transport().lastSeq(vehicle_id);
+  if (last.ok()) impl_->resetSeq(vehicle_id, last.value());
+  return last;
 }
 
 Status Client::deleteSession(const std::string& vehicle_id) {

@@ -110,7 +110,13 @@ class HttpTransport final : public Transport {
     const int attempts = std::max(1, options_.max_attempts);
     double wait_s = options_.backoff_initial_s;
     std::string last_error;
-    for (int a = 1; a <= attempts; ++a) {
+    const auto first = std::chrono::steady_clock::now();
+    auto more = [&](int made) {
+      if (made < attempts) return true;
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - first).count() < options_.retry_for_s;
+    };
+    int a = 1;
+    for (;; ++a) {
       if (a > 1) {
         std::this_thread::sleep_for(std::chrono::duration<double>(wait_s));
         wait_s = std::min(options_.backoff_max_s, 2.0 * wait_s);
@@ -120,15 +126,17 @@ class HttpTransport final : public Transport {
       httplib::Result r = send(method, path, body);
       if (!r) {
         last_error = "no response from " + url_ + path + ": " + httplib::to_string(r.error());
-        continue;
+        if (more(a)) continue;
+        break;
       }
       if (r->status == 429 || r->status == 503) {
         last_error = client_wire::errorStatus(r->status, r->body).message();
-        continue;
+        if (more(a)) continue;
+        break;
       }
       return Reply{r->status, r->body, a};
     }
-    return Status(StatusCode::kIoError, "gave up after " + std::to_string(attempts) + " attempts: " + last_error);
+    return Status(StatusCode::kIoError, "gave up after " + std::to_string(a) + " attempts: " + last_error);
   }
 
   Status initStatus() const override {
@@ -150,6 +158,12 @@ class HttpTransport final : public Transport {
   Status deleteSession(const std::string& vehicle_id) override {
     Result<Reply> r = expectOk(request("DELETE", sessionPath(vehicle_id)));
     return r.ok() ? Status::Ok() : r.status();
+  }
+
+  Result<std::uint64_t> lastSeq(const std::string& vehicle_id) override {
+    Result<Reply> r = expectOk(request("GET", sessionPath(vehicle_id)));
+    if (!r.ok()) return r.status();
+    return client_wire::parseLastSeq(r->body);
   }
 
   Result<IngestReply> ingest(const std::string& vehicle_id, Route route, const SeqSource& next_seq,

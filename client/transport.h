@@ -31,6 +31,11 @@ class Transport {
   // body_json: client_wire::sessionBody (the POST /v1/sessions body).
   virtual Status createSession(const std::string& vehicle_id, const std::string& body_json) = 0;
   virtual Status deleteSession(const std::string& vehicle_id) = 0;
+  // The session's last applied sequence number (GET /v1/sessions/{id}: last_seq).
+  virtual Result<std::uint64_t> lastSeq(const std::string& vehicle_id) {
+    (void)vehicle_id;
+    return Status(StatusCode::kFailedPrecondition, "client: resuming a session needs HTTP");
+  }
   virtual Result<IngestReply> ingest(const std::string& vehicle_id, Route route, const SeqSource& next_seq,
                                      const std::vector<ImuSample>& imu, const std::vector<GnssFix>& gnss,
                                      bool end_of_stream) = 0;

@@ -155,6 +155,15 @@ Result<IngestReply> parseAck(const std::string& body) {
   return r;
 }
 
+Result<std::uint64_t> parseLastSeq(const std::string& body) {
+  const json j = parse(body);
+  const auto it = j.is_object() ? j.find("last_seq") : j.end();
+  if (it == j.end() || !it->is_number_unsigned()) {
+    return Status(StatusCode::kParseError, "session: no last_seq in " + body.substr(0, 200));
+  }
+  return it->get<std::uint64_t>();
+}
+
 Result<Estimate> parseEstimate(const std::string& body) { return estimateFrom(parse(body)); }
 
 Result<std::vector<Estimate>> parseTrajectory(const std::string& body) {

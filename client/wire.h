@@ -20,6 +20,8 @@ std::string batchBody(std::uint64_t seq, const std::vector<ImuSample>& imu, cons
 Result<std::string> sessionBody(const std::string& vehicle_id, const std::string& options_json);
 
 Result<IngestReply> parseAck(const std::string& body);
+// "last_seq" of a Session object (GET /v1/sessions/{id}).
+Result<std::uint64_t> parseLastSeq(const std::string& body);
 Result<Estimate> parseEstimate(const std::string& body);
 Result<std::vector<Estimate>> parseTrajectory(const std::string& body);
 

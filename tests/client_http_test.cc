@@ -54,6 +54,7 @@ ClientOptions fastRetries() {
   o.max_attempts = 4;
   o.backoff_initial_s = 0.01;
   o.backoff_max_s = 0.05;
+  o.retry_for_s = 0.0;  // by attempts only: the dead-server case gives up at once
   return o;
 }
 

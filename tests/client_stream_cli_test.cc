@@ -188,7 +188,7 @@ TEST_F(StreamCli, ExitCodes) {
   const ExeRun bad = runStream({"--dataset", dir_, "--speed", "fast"});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("--speed"), std::string::npos) << bad.err;
-  const ExeRun down = runStream({"--dataset", dir_, "--url", "http://127.0.0.1:1", "--quiet"});
+  const ExeRun down = runStream({"--dataset", dir_, "--url", "http://127.0.0.1:1", "--quiet", "--retry-for", "0"});
   EXPECT_EQ(down.exit_code, 1);
   EXPECT_NE(down.err.find("rtfgo-stream: "), std::string::npos) << down.err;
 }

@@ -248,6 +248,7 @@ TEST(ClientStream, PacesInDataTimeAndReportsErrors) {
   no_server.url = "http://127.0.0.1:1";
   no_server.client.max_attempts = 2;
   no_server.client.backoff_initial_s = 0.01;
+  no_server.client.retry_for_s = 0.0;
   Result<stream::StreamResult> down = stream::runStream(no_server);
   ASSERT_FALSE(down.ok());
   EXPECT_EQ(down.status().code(), StatusCode::kIoError) << down.status().toString();

@@ -44,6 +44,11 @@ struct ClientOptions {
   int max_attempts = 6;             // per request, first try included (>= 1)
   double backoff_initial_s = 0.05;  // wait before the 2nd attempt; doubles after each
   double backoff_max_s = 2.0;       // cap of one wait
+  // HTTP: a transient failure is retried until max_attempts were made AND this
+  // long has passed since the first attempt, so a server restart (the process
+  // gone for a few seconds, then replaying its store) is ridden out; 0 = by
+  // max_attempts only. s
+  double retry_for_s = 30.0;
   std::string bearer_token;         // sent as "Authorization: Bearer ..." if not empty
 
   // HTTP subscriptions: polls per second of each subscription (> 0).
@@ -96,6 +101,12 @@ class Client {
   // this client's sequence counter of that vehicle.
   Status createSession(const std::string& vehicle_id, const std::string& options_json = "");
   Status deleteSession(const std::string& vehicle_id);
+  // Continues an existing session (this client's or another's, e.g. before
+  // its own restart): reads the session's last applied sequence number and
+  // numbers this client's next batch of it last + 1. Returns that last seq
+  // (0: nothing applied yet). The caller resumes its data after the batches
+  // the server has. HTTP only (kFailedPrecondition over DDS).
+  Result<std::uint64_t> resumeSession(const std::string& vehicle_id);
 
   Result<IngestReply> sendImu(const std::string& vehicle_id, const std::vector<ImuSample>& samples);
   Result<IngestReply> sendGnss(const std::string& vehicle_id, const std::vector<GnssFix>& fixes);

@@ -52,6 +52,13 @@ Data and session:
   --lag S                marginalization lag, s
   --max-propagation S    IMU-only propagation cap after the last fix, s
   --keep-session         do not delete the session at the end
+  --resume               if the session exists (e.g. this tool was restarted),
+                         continue it after the batches the server has (its
+                         last_seq) instead of failing (HTTP only)
+  --stop-after N         stop after N acknowledged batches, leaving the session
+                         open (resume it later with --resume)
+  --retry-for S          ride out a server restart: retry a failed request
+                         (no connection, 429, 503) for S seconds (default 30)
 Pacing:
   --speed X              data seconds per wall second; 1 = real time, 0 = as
                          fast as the server takes it (default 0)
@@ -80,10 +87,11 @@ Result<CliOptions> parseArgs(const std::vector<std::string>& args) {
       v = args[++i];
       return true;
     };
-    static const char* const kSwitches[] = {"--help", "-h", "--dds", "--keep-session", "--json", "--quiet"};
+    static const char* const kSwitches[] = {"--help", "-h", "--dds", "--keep-session", "--json", "--quiet", "--resume"};
     static const char* const kValued[] = {"--url",    "--dds-domain", "--token",         "--dataset", "--gnss",
                                           "--vehicle", "--config",    "--tau",           "--lag",     "--max-propagation",
-                                          "--speed",   "--batch-rate", "--out",          "--smoothed-out", "--plot"};
+                                          "--speed",   "--batch-rate", "--out",          "--smoothed-out", "--plot",
+                                          "--stop-after", "--retry-for"};
     const auto in = [&a](const auto& list) { return std::find(std::begin(list), std::end(list), a) != std::end(list); };
     if (!in(kSwitches) && !in(kValued)) return Status(StatusCode::kInvalidArgument, "unknown argument '" + a + "' (see --help)");
     if (in(kValued) && !take()) return bad(a, "needs a value");
@@ -129,6 +137,14 @@ Result<CliOptions> parseArgs(const std::vector<std::string>& args) {
       c.smoothed_outputs.push_back(v);
     } else if (a == "--plot") {
       o.plot_dir = v;
+    } else if (a == "--resume") {
+      c.resume = true;
+    } else if (a == "--stop-after") {
+      if (!parseNumber(v, &x) || x < 1 || x > 1e12 || x != std::floor(x)) return bad(a, "wants a batch count >= 1");
+      c.stop_after_batches = static_cast<std::size_t>(x);
+    } else if (a == "--retry-for") {
+      if (!parseNumber(v, &x) || x < 0 || x > 86400) return bad(a, "wants seconds in [0, 86400]");
+      c.client.retry_for_s = x;
     } else if (a == "--keep-session") {
       c.delete_session = false;
     } else if (a == "--json") {

@@ -53,6 +53,7 @@ nlohmann::json resultJson(const rtfgo::stream::CliOptions& o, const rtfgo::strea
   j["rejected"] = res.rejected;
   j["duplicates"] = res.duplicates;
   j["retries"] = res.retries;
+  j["resumed_after_seq"] = res.resumed_after_seq;
   j["wall_time_s"] = res.wall_time_s;
   j["ingest_latency_ms"] = {{"p50", percentileMs(res.ingest_latency_s, 0.5)},
                             {"p90", percentileMs(res.ingest_latency_s, 0.9)},
@@ -126,6 +127,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   const rtfgo::stream::StreamResult& res = r.value();
+  if (res.stopped_early) {  // --stop-after: the session stays open, to be resumed
+    std::printf("rtfgo-stream: stopped after %zu batches (session %s left open; continue with --resume)\n",
+                res.batches, o.stream.vehicle_id.c_str());
+    return 0;
+  }
+  if (res.resumed_after_seq > 0) {
+    std::fprintf(stderr, "rtfgo-stream: resumed session %s after seq %llu\n", o.stream.vehicle_id.c_str(),
+                 static_cast<unsigned long long>(res.resumed_after_seq));
+  }
   std::vector<std::string> plots;
   int rc = 0;
   if (!o.plot_dir.empty()) {

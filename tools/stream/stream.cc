@@ -53,8 +53,10 @@ std::vector<eval::SegmentMetrics> scorePoints(const TruthTrack& truth, const std
 
 // Streams in batches of one period of IMU data, each with the fixes up to its
 // newest sample; the last batch carries the remaining fixes and end_of_stream.
+// The first `skip` batches are cut but not sent (the server has them: resume).
 Status streamAll(const StreamConfig& c, Client& client, const std::vector<ImuSample>& imu,
-                 const std::vector<GnssFix>& gnss, const ProgressFn& progress, StreamResult* res) {
+                 const std::vector<GnssFix>& gnss, std::uint64_t skip, const ProgressFn& progress,
+                 StreamResult* res) {
   const TimeNs period_ns = secondsToNs(1.0 / std::max(1e-3, c.batch_rate_hz));
   const TimeNs t_first = imu.front().t_ns;
   StreamProgress p;
@@ -63,6 +65,7 @@ Status streamAll(const StreamConfig& c, Client& client, const std::vector<ImuSam
   std::size_t g = 0;
   std::vector<ImuSample> batch_imu;
   std::vector<GnssFix> batch_gnss;
+  std::uint64_t cut = 0;
   for (std::size_t i = 0; i < imu.size();) {
     batch_imu.clear();
     batch_gnss.clear();
@@ -72,6 +75,11 @@ Status streamAll(const StreamConfig& c, Client& client, const std::vector<ImuSam
     const bool last = i >= imu.size();
     if (last) {
       for (; g < gnss.size(); ++g) batch_gnss.push_back(gnss[g]);
+    }
+    if (++cut <= skip) continue;
+    if (c.stop_after_batches > 0 && res->batches >= c.stop_after_batches) {
+      res->stopped_early = true;
+      break;
     }
     if (c.speed > 0.0) {  // pace: send when the batch's newest sample is due
       const double due_s = nsToSeconds(batch_imu.back().t_ns - t_first) / c.speed;
@@ -186,8 +194,20 @@ Result<StreamResult> runStream(const StreamConfig& c, const ProgressFn& progress
 
   Client client(c.url, c.client);
   const Status created = client.createSession(c.vehicle_id, io::estimatorOptionsToJson(res.options));
-  if (!created.ok()) return created;
-  Status s = streamAll(c, client, imu.value(), res.gnss, progress, &res);
+  // HTTP 409 "session 'x' exists": with resume, continue it where the server is.
+  const bool exists = created.code() == StatusCode::kFailedPrecondition &&
+                      created.message().find("exists") != std::string::npos;
+  if (!created.ok() && !(c.resume && exists)) return created;
+  if (!created.ok()) {
+    Result<std::uint64_t> last = client.resumeSession(c.vehicle_id);
+    if (!last.ok()) return last.status();
+    res.resumed_after_seq = last.value();
+  }
+  Status s = streamAll(c, client, imu.value(), res.gnss, res.resumed_after_seq, progress, &res);
+  if (s.ok() && res.stopped_early) {
+    res.retries = client.retries();
+    return res;  // left open on purpose: nothing to fetch, delete or score yet
+  }
   if (s.ok()) s = fetchAndWrite(c, client, &res);
   res.retries = client.retries();
   if (c.delete_session) {

@@ -39,6 +39,12 @@ struct StreamConfig {
   std::vector<std::string> realtime_outputs;  // files for the real-time trajectory (.pos/.csv/.geojson)
   std::vector<std::string> smoothed_outputs;  // files for the smoothed trajectory
   bool delete_session = true;       // DELETE the session at the end
+  // The session exists already (409; e.g. this tool was restarted mid-stream):
+  // continue it after the batches the server has (its last_seq) instead of failing. HTTP only.
+  bool resume = false;
+  // Stop after this many batches were acknowledged, leaving the session open
+  // and unfinished (a client stopped mid-stream; resume it later); 0 = stream all.
+  std::size_t stop_after_batches = 0;
   ClientOptions client;             // timeouts, retries
 };
 
@@ -59,6 +65,8 @@ struct StreamResult {
   EstimatorOptions options;                        // sent as the session options
   std::size_t imu_sent = 0, gnss_sent = 0, batches = 0;
   std::size_t imu_accepted = 0, gnss_accepted = 0, duplicates = 0, rejected = 0;
+  std::uint64_t resumed_after_seq = 0;             // --resume: batches the server had already (skipped)
+  bool stopped_early = false;                      // stop_after_batches reached: nothing fetched
   std::uint64_t retries = 0;
   double wall_time_s = 0.0;                        // streaming, first batch to last ack
   std::vector<double> ingest_latency_s;            // per batch, request to ack
