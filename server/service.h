@@ -77,6 +77,11 @@ class Service {
   std::string metricsText() const;
   Metrics& metrics() { return metrics_; }
   const ServerConfig& config() const { return config_; }
+  // What the session store wrote since open; none without a store.
+  std::optional<SessionStore::Counters> storeCounters() const {
+    if (!store_) return std::nullopt;
+    return store_->counters();
+  }
   Logger* logger() { return logger_; }
   // Stops accepting (503), finishes every session, drains the workers. Idempotent.
   void shutdown();

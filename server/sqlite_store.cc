@@ -186,18 +186,59 @@ Result<std::int64_t> SqliteStore::createSession(const std::string& vehicle_id, c
 }
 
 Status SqliteStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
+  PendingAppend me{key, &batch, false, Status::Ok()};
+  std::unique_lock<std::mutex> lock(queue_mu_);
+  queue_.push_back(&me);
+  // Leader / followers: whoever finds no commit running commits everything
+  // queued (its own append included); the others wait for that, or lead the next.
+  while (!me.done) {
+    if (committing_) {
+      queue_cv_.wait(lock);
+      continue;
+    }
+    committing_ = true;
+    std::vector<PendingAppend*> group;
+    group.swap(queue_);
+    lock.unlock();
+    const Status s = commitGroup(group);
+    lock.lock();
+    for (PendingAppend* p : group) {
+      p->status = s;
+      p->done = true;
+    }
+    committing_ = false;
+    queue_cv_.notify_all();
+  }
+  return me.status;
+}
+
+Status SqliteStore::commitGroup(const std::vector<PendingAppend*>& group) {
   std::lock_guard<std::mutex> lock(mu_);
-  sqlite3_stmt* s = st_->append;
-  Reset reset{s};
-  sqlite3_bind_int64(s, 1, key);
-  sqlite3_bind_int64(s, 2, toDb(batch.seq));
-  sqlite3_bind_int64(s, 3, batch.receive_utc_ns);
-  sqlite3_bind_blob(s, 4, batch.payload.data(), static_cast<int>(batch.payload.size()), SQLITE_STATIC);
-  // Autocommit: the INSERT is its own transaction, committed (and fsynced
-  // under synchronous=FULL) before step returns.
-  if (sqlite3_step(s) != SQLITE_DONE) return error("append batch");
-  ++counters_.batches_written;
-  counters_.bytes_written += batch.payload.size();
+  // All or nothing: on any failure the group is rolled back and every member
+  // answered with the error (their batches are refused, not half stored).
+  if (Status s = exec("BEGIN IMMEDIATE;"); !s.ok()) return s;
+  std::size_t bytes = 0;
+  for (const PendingAppend* p : group) {
+    sqlite3_stmt* s = st_->append;
+    Reset reset{s};
+    sqlite3_bind_int64(s, 1, p->key);
+    sqlite3_bind_int64(s, 2, toDb(p->batch->seq));
+    sqlite3_bind_int64(s, 3, p->batch->receive_utc_ns);
+    sqlite3_bind_blob(s, 4, p->batch->payload.data(), static_cast<int>(p->batch->payload.size()), SQLITE_STATIC);
+    if (sqlite3_step(s) != SQLITE_DONE) {
+      const Status e = error("append batch");
+      (void)exec("ROLLBACK;");
+      return e;
+    }
+    bytes += p->batch->payload.size();
+  }
+  // Fsynced before it returns under synchronous=FULL.
+  if (Status s = exec("COMMIT;"); !s.ok()) {
+    (void)exec("ROLLBACK;");
+    return s;
+  }
+  counters_.batches_written += group.size();
+  counters_.bytes_written += bytes;
   ++counters_.commits;
   return Status::Ok();
 }

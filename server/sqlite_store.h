@@ -1,6 +1,9 @@
 // SqliteStore: the SessionStore in one SQLite file, DIR/sessions.db, in WAL
 // mode through SQLite's C API (prepared statements, one connection behind a
-// mutex, one transaction per write).
+// mutex). Batches are group-committed: appendBatch calls that arrive while a
+// commit is under way wait and go into the next transaction together, so one
+// fsync serves every worker that was waiting (an fsync costs ~4 ms on this
+// machine's disk: one per batch would cap the store at ~250 batches/s).
 //
 // Fsync policy (`synchronous`):
 //  * kFull (default): every commit is fsynced before it returns - an
@@ -14,10 +17,12 @@
 // its writes; the OS drops the lock when the holder dies (kill -9 included).
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "server/session_store.h"
 
@@ -60,7 +65,15 @@ class SqliteStore final : public SessionStore {
 
  private:
   struct Statements;
+  struct PendingAppend {
+    std::int64_t key;
+    const StoredBatch* batch;
+    bool done = false;
+    Status status;
+  };
   SqliteStore(std::string path, sqlite3* db);
+  // One transaction for the group; every member gets its outcome.
+  Status commitGroup(const std::vector<PendingAppend*>& group);
   Status init(const SqliteStoreOptions& options);
   Status error(const std::string& what) const;  // the connection's last error, naming the file
   Status exec(const char* sql);
@@ -70,6 +83,12 @@ class SqliteStore final : public SessionStore {
   std::unique_ptr<Statements> st_;
   mutable std::mutex mu_;  // one statement at a time on the connection
   Counters counters_;
+  // Group commit: appends waiting for the next transaction, and whether a
+  // caller is committing one now (it takes the whole queue when it starts).
+  std::mutex queue_mu_;
+  std::condition_variable queue_cv_;
+  std::vector<PendingAppend*> queue_;
+  bool committing_ = false;
 };
 
 }  // namespace rtfgo::server

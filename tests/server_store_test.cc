@@ -8,7 +8,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
+#include <thread>
 #include <fstream>
 #include <limits>
 #include <string>
@@ -134,6 +136,40 @@ TEST(SqliteStore, AppendLoadEndPruneErase) {
   ASSERT_EQ(all->size(), 1u);
   EXPECT_EQ(all.value()[0].vehicle_id, "car-b");
   EXPECT_EQ(all.value()[0].batches.size(), 1u);
+}
+
+TEST(SqliteStore, ConcurrentAppendsAreAllStoredInFewerCommits) {
+  TempDir dir("group");
+  ASSERT_FALSE(dir.path().empty());
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path());  // synchronous=FULL
+  ASSERT_TRUE(s.ok()) << s.status().toString();
+  SqliteStore& st = *s.value();
+  constexpr int kThreads = 8, kPerThread = 50;
+  std::vector<std::int64_t> keys;
+  for (int t = 0; t < kThreads; ++t) keys.push_back(st.createSession("v" + std::to_string(t), "{}", t).value());
+  const std::uint64_t commits_before = st.counters().commits;
+  std::vector<std::thread> threads;
+  std::atomic<int> failures{0};
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 1; i <= kPerThread; ++i) {
+        if (!st.appendBatch(keys[static_cast<std::size_t>(t)], {static_cast<std::uint64_t>(i), i, "x"}).ok()) {
+          ++failures;
+        }
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_EQ(st.counters().batches_written, static_cast<std::uint64_t>(kThreads * kPerThread));
+  // Waiting writers share a transaction (one fsync) with the one committing.
+  EXPECT_LT(st.counters().commits - commits_before, static_cast<std::uint64_t>(kThreads * kPerThread));
+  Result<std::vector<StoredSession>> all = st.loadAll();
+  ASSERT_TRUE(all.ok());
+  for (const StoredSession& ss : all.value()) {
+    ASSERT_EQ(ss.batches.size(), static_cast<std::size_t>(kPerThread));
+    for (int i = 0; i < kPerThread; ++i) EXPECT_EQ(ss.batches[static_cast<std::size_t>(i)].seq, i + 1u);  // each writer's order kept
+  }
 }
 
 TEST(SqliteStore, ClearErrors) {

@@ -19,6 +19,7 @@
 #include "server/dds_adapter.h"
 #include "server/http_server.h"
 #include "server/service.h"
+#include "server/sqlite_store.h"
 #include "tools/load/drivers.h"
 #include "tools/load/workload.h"
 
@@ -144,7 +145,18 @@ Result<LoadResult> runLoad(const LoadConfig& config) {
     sc.dds_peer = c.dds_peer;
     sc.dds_ingest_on_receive = c.server_dds_ingest_on_receive;
     if (Status s = sc.validate(); !s.ok()) return s;
-    svc = std::make_unique<server::Service>(sc, nullptr);
+    std::unique_ptr<server::SessionStore> store;
+    if (!c.data_dir.empty()) {
+      server::SqliteStoreOptions so;
+      Result<server::SqliteStoreOptions::Sync> sync = server::parseSqliteSync(c.store_synchronous);
+      if (!sync.ok()) return sync.status();
+      so.synchronous = sync.value();
+      Result<std::unique_ptr<server::SqliteStore>> opened = server::SqliteStore::open(c.data_dir, so);
+      if (!opened.ok()) return opened.status();
+      store = std::move(opened.value());
+    }
+    svc = std::make_unique<server::Service>(sc, nullptr, std::move(store));
+    if (Status r = svc->recover(); !r.ok()) return r;
     if (sc.http) {
       http = std::make_unique<server::HttpServer>(svc.get());
       Result<int> p = http->start(0);
@@ -205,6 +217,12 @@ Result<LoadResult> runLoad(const LoadConfig& config) {
     if (m.solve_time.count() > 0) out.server_solve_mean_ms = 1e3 * m.solve_time.sumS() / static_cast<double>(m.solve_time.count());
     if (m.queue_time.count() > 0) out.server_queue_mean_ms = 1e3 * m.queue_time.sumS() / static_cast<double>(m.queue_time.count());
     out.server_metrics_text = svc->metricsText();
+    if (std::optional<server::SessionStore::Counters> sc = svc->storeCounters()) {
+      out.store = true;
+      out.store_rows = sc->batches_written;
+      out.store_bytes = sc->bytes_written;
+      out.store_commits = sc->commits;
+    }
     dds_adapter.reset();
     if (http) http->stop();
     svc->shutdown();

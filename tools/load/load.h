@@ -60,6 +60,10 @@ struct LoadConfig {
   // delivering them (true), or by a reader thread woken through a waitset.
   bool dds_listener = true;
   bool server_dds_ingest_on_receive = true;  // spawned server's dds_ingest_on_receive
+  // Spawned server's session store (server/sqlite_store.h): "" = memory only;
+  // the durability cost is the difference between the two.
+  std::string data_dir;
+  std::string store_synchronous = "full";  // "full" | "normal"
   double drain_timeout_s = 5.0;     // wait for outstanding acks after the last send
   std::string vehicle_prefix;       // "" = "load<pid>"
 };
@@ -102,6 +106,9 @@ struct LoadResult {
   double server_solve_mean_ms = 0.0, server_queue_mean_ms = 0.0;
   std::uint64_t server_updates = 0;
   std::string server_metrics_text;  // spawned server's Prometheus text at the end
+  // Spawned server with a store: what it wrote during the run.
+  bool store = false;
+  std::uint64_t store_rows = 0, store_bytes = 0, store_commits = 0;
 
   long long lostSamples() const {
     return static_cast<long long>(samples_sent) - static_cast<long long>(samples_accepted);

@@ -58,6 +58,8 @@ const char* kUsage = R"(rtfgo-load: N concurrent vehicles streaming to rtfgo-ser
   --overhead              only the server's per-batch overhead over the bare estimator (no transport)
   --json                  print one JSON object; --quiet: nothing but errors
   --metrics-out FILE      spawned server's /metrics text at the end
+  --data-dir DIR          spawned server's session store (default: memory only)
+  --store-synchronous full|normal   its fsync policy (default full)
 )";
 
 bool number(const char* s, double* out) {
@@ -154,6 +156,8 @@ int main(int argc, char** argv) {
     else if (a == "--json") json = true;
     else if (a == "--quiet") quiet = true;
     else if (a == "--metrics-out") metrics_out = text();
+    else if (a == "--data-dir") c.data_dir = text();
+    else if (a == "--store-synchronous") c.store_synchronous = text();
     else {
       std::fprintf(stderr, "rtfgo-load: unknown option '%s' (--help)\n", a.c_str());
       return 2;

@@ -71,6 +71,11 @@ nlohmann::json resultObject(const LoadResult& r) {
                    {"solve_mean_ms", r.server_solve_mean_ms},
                    {"queue_mean_ms", r.server_queue_mean_ms}};
   }
+  if (r.store) {
+    j["store"] = {{"rows", r.store_rows}, {"bytes", r.store_bytes}, {"commits", r.store_commits},
+                  {"rows_per_s", static_cast<double>(r.store_rows) / std::max(1e-9, r.wall_s)},
+                  {"mb_per_s", 1e-6 * static_cast<double>(r.store_bytes) / std::max(1e-9, r.wall_s)}};
+  }
   return j;
 }
 
@@ -146,6 +151,12 @@ std::string resultText(const LoadResult& r) {
     o << "server: samples accepted " << r.server_samples_accepted << ", " << r.server_updates
       << " smoother updates, mean solve " << r.server_solve_mean_ms << " ms, mean queue wait "
       << r.server_queue_mean_ms << " ms\n";
+  }
+  if (r.store) {
+    const double s = std::max(1e-9, r.wall_s);
+    o << "store: " << r.store_rows << " batches (" << 1e-6 * static_cast<double>(r.store_bytes) << " MB) in "
+      << r.store_commits << " commits: " << static_cast<double>(r.store_rows) / s << " rows/s, "
+      << 1e-6 * static_cast<double>(r.store_bytes) / s << " MB/s\n";
   }
   return o.str();
 }
