@@ -62,6 +62,19 @@ TEST(StreamArgs, DefaultsAndDds) {
   EXPECT_EQ(parse({"--dataset", "d", "--dds"})->stream.url, "dds://0");
   EXPECT_EQ(parse({"--dataset", "d", "--dds-domain", "7"})->stream.url, "dds://7");
   EXPECT_TRUE(parse({"--help"})->help);  // --help needs no dataset
+  EXPECT_FALSE(o->stream.resume);
+  EXPECT_EQ(o->stream.stop_after_batches, 0u);
+  EXPECT_DOUBLE_EQ(o->stream.client.retry_for_s, 30.0);  // rides out a server restart by default
+}
+
+TEST(StreamArgs, ResumeStopAndRetry) {
+  Result<CliOptions> o = parse({"--dataset", "d", "--resume", "--stop-after", "40", "--retry-for", "5"});
+  ASSERT_TRUE(o.ok()) << o.status().toString();
+  EXPECT_TRUE(o->stream.resume);
+  EXPECT_EQ(o->stream.stop_after_batches, 40u);
+  EXPECT_DOUBLE_EQ(o->stream.client.retry_for_s, 5.0);
+  EXPECT_FALSE(parse({"--dataset", "d", "--stop-after", "0"}).ok());
+  EXPECT_FALSE(parse({"--dataset", "d", "--retry-for", "-1"}).ok());
 }
 
 TEST(StreamArgs, BadValuesNameTheFlag) {
