@@ -329,5 +329,60 @@ TEST(ServiceRecovery, RetentionPrunesEndedSessions) {
   EXPECT_TRUE(st.value()->loadAll()->empty());
 }
 
+// A store whose writes fail on demand (a full disk, a yanked volume).
+class FailingStore final : public SessionStore {
+ public:
+  bool fail_create = false, fail_append = false;
+  Result<std::int64_t> createSession(const std::string&, const std::string&, std::int64_t) override {
+    if (fail_create) return Status(StatusCode::kIoError, "disk full");
+    return ++keys_;
+  }
+  Status appendBatch(std::int64_t, const StoredBatch&) override {
+    if (fail_append) return Status(StatusCode::kIoError, "disk full");
+    ++counters_.batches_written;
+    return Status::Ok();
+  }
+  Status markEnded(std::int64_t, std::int64_t) override { return Status::Ok(); }
+  Status eraseSession(std::int64_t) override { return Status::Ok(); }
+  Result<std::vector<StoredSession>> loadAll() override { return std::vector<StoredSession>{}; }
+  Result<std::size_t> pruneEndedBefore(std::int64_t) override { return std::size_t{0}; }
+  Counters counters() const override { return counters_; }
+
+ private:
+  std::int64_t keys_ = 0;
+  Counters counters_;
+};
+
+TEST(ServiceRecovery, StoreWriteFailuresAre503AndChangeNothing) {
+  auto owned = std::make_unique<FailingStore>();
+  FailingStore* store = owned.get();
+  Service s(recoveryConfig(), nullptr, std::move(owned));
+  ASSERT_TRUE(s.recover().ok());
+  const sim::SimData d = sim::simulate(testing::urbanSim(5, 5.0));
+  SessionSpec spec;
+  spec.vehicle_id = "v";
+  spec.options_json = io::estimatorOptionsToJson(testing::matchedOptions(d));
+  store->fail_create = true;
+  EXPECT_EQ(s.createSession(spec).error().kind, ErrorKind::kUnavailable);
+  EXPECT_EQ(s.getSession("v").error().kind, ErrorKind::kNotFound);  // not created
+  store->fail_create = false;
+  ASSERT_TRUE(s.createSession(spec).ok());
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  ASSERT_TRUE(s.ingest("v", batches[0]).ok());
+  store->fail_append = true;
+  Outcome<IngestAck> refused = s.ingest("v", batches[1]);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error().kind, ErrorKind::kUnavailable);
+  EXPECT_NE(refused.error().message.find("disk full"), std::string::npos) << refused.error().message;
+  EXPECT_EQ(s.getSession("v")->last_seq, 1u);  // not applied
+  EXPECT_TRUE(s.ingest("v", batches[0])->duplicate);  // a retry of a stored batch needs no write
+  store->fail_append = false;
+  Outcome<IngestAck> retried = s.ingest("v", batches[1]);  // the client's retry goes through
+  ASSERT_TRUE(retried.ok()) << retried.error().message;
+  EXPECT_FALSE(retried->duplicate);
+  EXPECT_EQ(s.getSession("v")->last_seq, 2u);
+  EXPECT_EQ(store->counters().batches_written, 2u);
+}
+
 }  // namespace
 }  // namespace rtfgo::server
