@@ -188,6 +188,37 @@ TEST(ClientHttp, SimulatedStreamGivesTheInProcessEstimates) {
   EXPECT_EQ(pos->rfind("%", 0), 0u);
 }
 
+// A second client (the first one's restart) continues the session: it reads
+// the last applied seq and numbers its batches after it - nothing applied twice,
+// the same smoothed trajectory as one client streaming everything.
+TEST(ClientHttp, ResumeSessionContinuesAfterTheLastAppliedSeq) {
+  ServerFixture f;
+  const sim::SimData d = sim::simulate(st::urbanSim(32, 20.0));
+  const EstimatorOptions o = st::matchedOptions(d);
+  const std::vector<server::IngestBatch> batches = st::makeBatches(d, 10);
+  const std::size_t half = batches.size() / 2;
+  {
+    Client first(f.url(), fastRetries());
+    ASSERT_TRUE(first.createSession("resumed", io::estimatorOptionsToJson(o)).ok());
+    for (std::size_t i = 0; i < half; ++i) ASSERT_TRUE(first.sendMeasurements("resumed", batches[i].imu, batches[i].gnss).ok());
+  }
+  Client second(f.url(), fastRetries());
+  EXPECT_EQ(second.createSession("resumed", io::estimatorOptionsToJson(o)).code(), StatusCode::kFailedPrecondition);
+  Result<std::uint64_t> last = second.resumeSession("resumed");
+  ASSERT_TRUE(last.ok()) << last.status().toString();
+  EXPECT_EQ(last.value(), half);
+  for (std::size_t i = half; i < batches.size(); ++i) {
+    Result<IngestReply> r = second.sendMeasurements("resumed", batches[i].imu, batches[i].gnss, i + 1 == batches.size());
+    ASSERT_TRUE(r.ok()) << r.status().toString();
+    EXPECT_EQ(r->seq, i + 1);
+    EXPECT_FALSE(r->duplicate);
+  }
+  Result<std::vector<Estimate>> got = second.trajectory("resumed", TrajectoryKind::kSmoothed);
+  ASSERT_TRUE(got.ok()) << got.status().toString();
+  expectSameTrajectory(st::referenceSmoothed(d, o), got.value());
+  EXPECT_EQ(second.resumeSession("nope").status().code(), StatusCode::kNotFound);
+}
+
 // The client reads the server's integrity object (a degraded estimate, whose
 // levels the simulated stream above does not produce) from the server's own
 // codec, and leaves the defaults when the object is null (no state).
