@@ -123,7 +123,9 @@ int main(int argc, char** argv) {
   rtfgo::Result<rtfgo::stream::StreamResult> r =
       rtfgo::stream::runStream(o.stream, [&printer](const rtfgo::stream::StreamProgress& p) { printer(p); });
   if (!r.ok()) {
-    std::fprintf(stderr, "rtfgo-stream: %s\n", r.status().toString().c_str());
+    const bool exists = !o.stream.resume && r.status().message().find("exists") != std::string::npos;
+    std::fprintf(stderr, "rtfgo-stream: %s%s\n", r.status().toString().c_str(),
+                 exists ? " (continue it with --resume)" : "");
     return 1;
   }
   const rtfgo::stream::StreamResult& res = r.value();
