@@ -103,7 +103,7 @@ Result<DdsTransport::Reply> DdsTransport::call(rtfgo_dds_SessionRequest* q, cons
   Result<Answer> r = exchangeFor(&replies_, q->request_id, req_w_, q, std::string(q->op) + " " + q->vehicle_id);
   if (!r.ok()) return r.status();
   if (r->status < 200 || r->status >= 300) return replyError(r->status, r->code.c_str(), r->message.c_str());
-  return Reply{r->status, r->message, std::move(r.value().estimates)};
+  return Reply{r->status, r->message, std::move(r.value().estimates), r->last_seq};
 }
 
 }  // namespace rtfgo::client_internal

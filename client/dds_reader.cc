@@ -49,6 +49,7 @@ void DdsTransport::takeReplies() {
     a.status = m.status;
     a.code = m.error_code;
     a.message = m.message;
+    a.last_seq = m.last_seq;
     a.estimates.reserve(m.estimates._length);
     for (std::uint32_t k = 0; k < m.estimates._length; ++k) a.estimates.push_back(dds_wire::fromDds(m.estimates._buffer[k]));
     it->second = std::move(a);

@@ -69,6 +69,13 @@ Status DdsTransport::deleteSession(const std::string& vehicle_id) {
   return r.ok() ? Status::Ok() : r.status();
 }
 
+Result<std::uint64_t> DdsTransport::lastSeq(const std::string& vehicle_id) {
+  rtfgo_dds_SessionRequest q = request("get", vehicle_id);
+  Result<Reply> r = call(&q, vehicle_id);
+  if (!r.ok()) return r.status();
+  return r->last_seq;
+}
+
 Result<Estimate> DdsTransport::estimate(const std::string& vehicle_id, std::optional<TimeNs> t_ns) {
   rtfgo_dds_SessionRequest q = request("estimate", vehicle_id);
   q.has_t = t_ns.has_value();

@@ -44,6 +44,7 @@ class DdsTransport final : public Transport {
 
   Status createSession(const std::string& vehicle_id, const std::string& body_json) override;
   Status deleteSession(const std::string& vehicle_id) override;
+  Result<std::uint64_t> lastSeq(const std::string& vehicle_id) override;
   Result<Estimate> estimate(const std::string& vehicle_id, std::optional<TimeNs> t_ns) override;
   Result<std::vector<Estimate>> trajectory(const std::string& vehicle_id, TrajectoryKind kind,
                                            std::optional<TimeNs> from_ns, std::optional<TimeNs> to_ns) override;
@@ -62,6 +63,7 @@ class DdsTransport final : public Transport {
     int status = 0;
     std::string message;
     std::vector<Estimate> estimates;
+    std::uint64_t last_seq = 0;
   };
   struct Ack {
     std::uint64_t seq = 0;
@@ -81,6 +83,7 @@ class DdsTransport final : public Transport {
     int attempts = 0;
     std::string code, message;
     std::vector<Estimate> estimates;
+    std::uint64_t last_seq = 0;
   };
 
   static void merge(const Ack& a, IngestReply* r);

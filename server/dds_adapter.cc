@@ -171,6 +171,10 @@ void DdsAdapter::answer(const rtfgo_dds_SessionRequest& req) {
     } else if (op == "delete") {
       Outcome<SessionInfo> s = service_->deleteSession(vid);
       if (!s.ok()) err = s.error();
+    } else if (op == "get") {
+      Outcome<SessionInfo> s = service_->getSession(vid);
+      if (!s.ok()) err = s.error();
+      else c.last_seq = s->last_seq;
     } else if (op == "estimate") {
       Outcome<EstimateOut> e = service_->estimate(vid, req.has_t ? std::optional<TimeNs>(req.t_ns) : std::nullopt);
       if (!e.ok()) err = e.error();
@@ -186,7 +190,7 @@ void DdsAdapter::answer(const rtfgo_dds_SessionRequest& req) {
         else for (const EstimateOut& e : tr.value()) c.estimates.push_back(toWire(vid, 0, e));
       }
     } else {
-      err = makeError(ErrorKind::kBadRequest, "unknown op '" + op + "' (create|delete|estimate|trajectory)", "op");
+      err = makeError(ErrorKind::kBadRequest, "unknown op '" + op + "' (create|delete|get|estimate|trajectory)", "op");
     }
     if (err) {
       c.status = httpStatus(err->kind);
@@ -206,6 +210,7 @@ void DdsAdapter::answer(const rtfgo_dds_SessionRequest& req) {
   rep.estimates._length = rep.estimates._maximum = static_cast<std::uint32_t>(c.estimates.size());
   rep.estimates._buffer = c.estimates.data();
   rep.estimates._release = false;
+  rep.last_seq = c.last_seq;
   (void)dds_write(reply_writer_, &rep);
 }
 

@@ -90,6 +90,7 @@ class DdsAdapter {
     int status = 0;
     std::string error_code, message;
     std::vector<rtfgo_dds_Estimate> estimates;
+    std::uint64_t last_seq = 0;
   };
   ReplyCache<CachedReply> replies_{4096};
   bool on_receive_ = false;  // ingest from the listener (config.dds_ingest_on_receive)

@@ -262,6 +262,20 @@ TEST(ClientDds, ServerErrorsComeBackWithTheServersMessage) {
   EXPECT_EQ(c.subscribe("v", EstimateKind::kFinal, [](const std::string&, const Estimate&) {}).status().code(),
             StatusCode::kInvalidArgument);
   EXPECT_EQ(c.retries(), 0u);  // none of these is transient
+  // Resuming over DDS (request op "get"): a second client continues after the
+  // last applied seq (the refused NaN batch applied nothing).
+  Client other("dds://" + std::to_string(domain), ddsOptions());
+  Result<std::uint64_t> last = other.resumeSession("v");
+  ASSERT_TRUE(last.ok()) << last.status().toString();
+  EXPECT_EQ(last.value(), 0u);
+  ImuSample ok;
+  ok.t_ns = 1'400'000'000'000'000'000LL;
+  ok.f_b = Eigen::Vector3d(0, 0, -9.8);
+  Result<IngestReply> sent = other.sendImu("v", {ok});
+  ASSERT_TRUE(sent.ok()) << sent.status().toString();
+  EXPECT_EQ(sent->seq, 1u);
+  EXPECT_EQ(c.resumeSession("v").value(), 1u);
+  EXPECT_EQ(other.resumeSession("nope").status().code(), StatusCode::kNotFound);
 }
 
 TEST(ClientDds, LateAcksAreResentWithTheSameSeqAndNotAppliedTwice) {

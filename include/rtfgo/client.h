@@ -105,7 +105,7 @@ class Client {
   // its own restart): reads the session's last applied sequence number and
   // numbers this client's next batch of it last + 1. Returns that last seq
   // (0: nothing applied yet). The caller resumes its data after the batches
-  // the server has. HTTP only (kFailedPrecondition over DDS).
+  // the server has. Over DDS a mixed batch takes two seqs (IMU, then GNSS).
   Result<std::uint64_t> resumeSession(const std::string& vehicle_id);
 
   Result<IngestReply> sendImu(const std::string& vehicle_id, const std::vector<ImuSample>& samples);

@@ -199,6 +199,10 @@ Result<StreamResult> runStream(const StreamConfig& c, const ProgressFn& progress
                       created.message().find("exists") != std::string::npos;
   if (!created.ok() && !(c.resume && exists)) return created;
   if (!created.ok()) {
+    // One batch is one seq over HTTP only (over DDS a mixed batch takes one or two).
+    if (client.transport() != TransportKind::kHttp) {
+      return Status(StatusCode::kFailedPrecondition, "--resume needs HTTP: " + created.message());
+    }
     Result<std::uint64_t> last = client.resumeSession(c.vehicle_id);
     if (!last.ok()) return last.status();
     res.resumed_after_seq = last.value();
