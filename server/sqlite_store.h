@@ -2,8 +2,9 @@
 // mode through SQLite's C API (prepared statements, one connection behind a
 // mutex). Batches are group-committed: appendBatch calls that arrive while a
 // commit is under way wait and go into the next transaction together, so one
-// fsync serves every worker that was waiting (an fsync costs ~4 ms on this
-// machine's disk: one per batch would cap the store at ~250 batches/s).
+// fsync serves every worker that was waiting: with one fsync per batch the
+// disk's fsync latency alone would bound the batches per second of the whole
+// server (server/README.md, Durability, has the figures).
 //
 // Fsync policy (`synchronous`):
 //  * kFull (default): every commit is fsynced before it returns - an
