@@ -77,7 +77,7 @@ struct ServerConfig {
   std::string data_dir = "rtfgo-data";
   // "full": each write fsynced (nothing acknowledged lost, power loss included);
   // "normal": fsync at WAL checkpoints only (a process crash loses nothing, a
-  // power loss the last transactions). server/README.md, Durability.
+  // power loss the last transactions). docs/server.md, Durability.
   std::string store_synchronous = "full";
   // Deleted and idle-closed sessions keep their trajectories queryable this
   // long (memory and store), then are pruned, s.

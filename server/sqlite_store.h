@@ -4,7 +4,7 @@
 // commit is under way wait and go into the next transaction together, so one
 // fsync serves every worker that was waiting: with one fsync per batch the
 // disk's fsync latency alone would bound the batches per second of the whole
-// server (server/README.md, Durability, has the figures).
+// server (docs/server.md, Durability, has the figures).
 //
 // Fsync policy (`synchronous`):
 //  * kFull (default): every commit is fsynced before it returns - an
