@@ -34,7 +34,11 @@ FixDecision FixScreen::decide(std::optional<double> abs_nis, std::optional<doubl
   const bool consistent = step_off || (step_nis && !step_bad);
   d.motion_verified = !step_off && step_nis && !step_bad;
   last_step_failed_ = step_bad;
-  if (silent_s > options_.reanchor_outage_s) {
+  const bool abs_fail = abs_nis && *abs_nis > options_.gnss_chi2_gate;
+  // A long silence alone is no reason to restart: a fix the prediction's covariance
+  // explains (a good IMU bridges a minute) is fused as any other. Only one it does not,
+  // or one that cannot be tested (gate off), re-anchors after an outage.
+  if (silent_s > options_.reanchor_outage_s && (abs_fail || !abs_nis)) {
     offset_run_ = 0;
     // After an outage the previous fix is too old for a step (unknown): the gate waits
     // for a verified step, the check alone does not hold the re-anchor back.
@@ -49,7 +53,6 @@ FixDecision FixScreen::decide(std::optional<double> abs_nis, std::optional<doubl
     }
     return d;
   }
-  const bool abs_fail = abs_nis && *abs_nis > options_.gnss_chi2_gate;
   if (abs_fail) {
     if (!consistent) {
       offset_run_ = 0;

@@ -344,34 +344,60 @@ TEST(EstimatorSim, AnOptimisticReceiverIsDownWeighted) {
 namespace rtfgo {
 namespace {
 
-// A 50 s GNSS outage (longer than reanchor_outage_s): the dead-reckoned velocity and
-// heading are no reference afterwards, so the session starts cold at the first fixes
-// instead of re-anchoring one fix onto them; it is back within a few seconds and on
-// the truth.
-TEST(EstimatorSim, ALongOutageEndsInAColdStart) {
-  sim::SimOptions so = urbanDrive(21, 150.0);
-  so.outages_s = {{50.0, 100.0}};
-  sim::SimData d = sim::simulate(so);
-  EstimatorOptions o = matchedOptions(d);
-  ASSERT_LT(o.reanchor_outage_s, 50.0);
-  SimRun r = runSim(d, o);
+// A 50 s GNSS outage (longer than reanchor_outage_s). The evidence decides what
+// follows, not the elapsed time: with the IMU as good as its noise model says, the
+// first fix after it lies within the prediction's covariance and is fused as any
+// other (no reset); with an IMU whose biases wander 100 times faster than the model
+// says, the prediction is far outside its covariance, and the session starts cold at
+// the first fixes instead of re-anchoring one fix onto a dead-reckoned velocity. Both
+// are back on the truth within a few seconds (the first 15 s after the outage; later
+// the IMU that is 100 times worse than modelled is still that).
+struct OutageEnd {
   int cold = 0, reanchored = 0;
+  double first_fused_after_s = std::numeric_limits<double>::infinity();
+  double max_err_m = 0.0;
+};
+
+OutageEnd runOutage(const sim::SimData& d, const EstimatorOptions& o, TimeNs t_back) {
+  const SimRun r = runSim(d, o);
+  OutageEnd out;
   for (const UpdateSummary& u : r.summaries) {
-    if (u.reset_reason.find("cold start") != std::string::npos) ++cold;
-    if (u.reset_reason.find("re-anchored") != std::string::npos) ++reanchored;
+    if (u.reset_reason.find("cold start") != std::string::npos) ++out.cold;
+    if (u.reset_reason.find("re-anchored") != std::string::npos) ++out.reanchored;
   }
-  EXPECT_EQ(cold, 1);
-  EXPECT_EQ(reanchored, 0);
-  const TimeNs t_back = d.imu.front().t_ns + 100 * kNsPerS;
-  TimeNs first_fused = std::numeric_limits<TimeNs>::max();
-  double max_err = 0.0;
   for (const Estimate& e : r.fused) {
     if (e.t_ns < t_back) continue;
-    first_fused = std::min(first_fused, e.t_ns);
-    max_err = std::max(max_err, (posInSim(d, e) - d.truthAt(e.t_ns).p_w_b).norm());
+    out.first_fused_after_s = std::min(out.first_fused_after_s, nsToSeconds(e.t_ns - t_back));
+    if (e.t_ns > t_back + 15 * kNsPerS) continue;
+    out.max_err_m = std::max(out.max_err_m, (posInSim(d, e) - d.truthAt(e.t_ns).p_w_b).norm());
   }
-  EXPECT_LE(nsToSeconds(first_fused - t_back), 8.0);
-  EXPECT_LT(max_err, 8.0);
+  return out;
+}
+
+TEST(EstimatorSim, AfterALongOutageTheEvidenceDecides) {
+  sim::SimOptions so = urbanDrive(21, 150.0);
+  so.outages_s = {{50.0, 100.0}};
+  const sim::SimData good = sim::simulate(so);
+  const EstimatorOptions o = matchedOptions(good);
+  ASSERT_LT(o.reanchor_outage_s, 50.0);
+  const TimeNs t_back = good.imu.front().t_ns + 100 * kNsPerS;
+  const OutageEnd g = runOutage(good, o, t_back);
+  EXPECT_EQ(g.cold, 0);
+  EXPECT_EQ(g.reanchored, 0);
+  EXPECT_LE(g.first_fused_after_s, 1.5);  // the first fix after the outage
+  EXPECT_LT(g.max_err_m, 8.0);
+
+  so.imu_noise.accel_bias_rw_mps3_sqrthz *= 100.0;
+  so.imu_noise.gyro_bias_rw_radps2_sqrthz *= 100.0;
+  const sim::SimData bad = sim::simulate(so);
+  const OutageEnd b = runOutage(bad, o, t_back);  // the estimator keeps the optimistic model
+  EXPECT_EQ(b.cold, 1);
+  EXPECT_EQ(b.reanchored, 0);
+  EXPECT_LE(b.first_fused_after_s, 8.0);
+  EXPECT_LT(b.max_err_m, 8.0);
+  std::printf("after a 50 s outage: matched IMU fused after %.1f s (max error %.2f m); "
+              "IMU 100x worse than modelled: %d cold start, fused after %.1f s (max error %.2f m)\n",
+              g.first_fused_after_s, g.max_err_m, b.cold, b.first_fused_after_s, b.max_err_m);
 }
 
 // The simulator can put the Earth rate into the gyro: uncompensated, its horizontal

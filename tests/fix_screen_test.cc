@@ -89,12 +89,18 @@ TEST(FixScreen, ConsistentOffsetFixesReanchorDriftingOnesNever) {
   EXPECT_EQ(s.decide(100.0, 1.0, 26.0).action, FixAction::kReanchor);
 }
 
+// After a long silence a fix the prediction does not explain (NIS 500) re-anchors
+// once its step is consistent; one the prediction explains is screened as any other.
 TEST(FixScreen, LongSilenceReanchorsAtAConsistentFix) {
   FixScreen s(screenOptions());
-  EXPECT_EQ(s.decide(1.0, 50.0, 31.0).action, FixAction::kReject);        // still drifting
-  EXPECT_EQ(s.decide(1.0, std::nullopt, 32.0).action, FixAction::kReject);  // step unknown
-  EXPECT_EQ(s.decide(500.0, 1.0, 33.0).action, FixAction::kReanchor);     // consistent: trust it
-  EXPECT_EQ(s.decide(1.0, 50.0, 91.0).action, FixAction::kReanchor);      // > 3 x 30 s: any fix
+  EXPECT_EQ(s.decide(500.0, 50.0, 31.0).action, FixAction::kReject);        // still drifting
+  EXPECT_EQ(s.decide(500.0, std::nullopt, 32.0).action, FixAction::kReject);  // step unknown
+  EXPECT_EQ(s.decide(500.0, 1.0, 33.0).action, FixAction::kReanchor);       // consistent: trust it
+  EXPECT_EQ(s.decide(500.0, 50.0, 91.0).action, FixAction::kReanchor);      // > 3 x 30 s: any fix
+  EXPECT_EQ(s.decide(1.0, std::nullopt, 40.0).action, FixAction::kAccept);  // explained: fused
+  EXPECT_EQ(s.decide(1.0, 50.0, 40.0).action, FixAction::kReject);          // ... but still stepped
+  // The gate off (no NIS): the silence alone decides, as before.
+  EXPECT_EQ(s.decide(std::nullopt, 1.0, 40.0).action, FixAction::kReanchor);
 }
 
 TEST(FixScreen, StepTestOffKeepsTheGateOnlyPolicy) {
@@ -105,7 +111,8 @@ TEST(FixScreen, StepTestOffKeepsTheGateOnlyPolicy) {
   EXPECT_EQ(s.decide(100.0, std::nullopt, 1.0).action, FixAction::kReject);
   EXPECT_EQ(s.decide(100.0, std::nullopt, 2.0).action, FixAction::kReject);
   EXPECT_EQ(s.decide(100.0, std::nullopt, 3.0).action, FixAction::kReanchor);
-  EXPECT_EQ(s.decide(1.0, std::nullopt, 31.0).action, FixAction::kReanchor);  // silent: next fix
+  EXPECT_EQ(s.decide(100.0, std::nullopt, 31.0).action, FixAction::kReanchor);  // silent: next fix
+  EXPECT_EQ(s.decide(1.0, std::nullopt, 31.0).action, FixAction::kAccept);      // ... unless explained
   EXPECT_EQ(s.decide(1.0, std::nullopt, 1.0).action, FixAction::kAccept);
 }
 
@@ -129,10 +136,12 @@ TEST(FixScreen, ReanchorCheckAloneNeedsStepConsistentFixes) {
   // The step test runs with the re-anchor threshold.
   s.remember(0, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
   EXPECT_TRUE(s.stepNis(kNsPerS, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), kPv));
-  // After an outage (no step known) the first fix re-anchors; a known drifting step does not.
-  EXPECT_EQ(s.decide(1.0, std::nullopt, 31.0).action, FixAction::kReanchor);
-  EXPECT_EQ(s.decide(1.0, 500.0, 31.0).action, FixAction::kReject);
-  EXPECT_EQ(s.decide(1.0, 500.0, 91.0).action, FixAction::kReanchor);
+  // After an outage (no step known) the first unexplained fix re-anchors; a known
+  // drifting step does not; an explained fix is accepted whatever its step.
+  EXPECT_EQ(s.decide(100.0, std::nullopt, 31.0).action, FixAction::kReanchor);
+  EXPECT_EQ(s.decide(100.0, 500.0, 31.0).action, FixAction::kReject);
+  EXPECT_EQ(s.decide(100.0, 500.0, 91.0).action, FixAction::kReanchor);
+  EXPECT_EQ(s.decide(1.0, 500.0, 31.0).action, FixAction::kAccept);
 }
 
 }  // namespace

@@ -95,7 +95,7 @@ struct EstimatorOptions {
   // --- health ---
   double nis_reset_threshold = 100.0;      // mean NIS over the window above this -> reset, 1
   int nis_reset_epochs = 10;               // ... sustained this many epochs, epochs
-  double reanchor_outage_s = 30.0;         // GNSS silent this long -> re-anchor at the next fix, s
+  double reanchor_outage_s = 30.0;         // GNSS silent this long -> a fix the prediction does not explain starts cold, s
   bool output_consider_gnss_error = true;   // output position covariance += the newest fix's (correlated receiver error)
   double gnss_consensus_window_s = 20.0;   // fixes kept for the consensus re-anchor (fix_consensus.h), s; 0 off
   int gnss_consensus_min_fixes = 4;        // fixes agreeing with each other a consensus needs, 1
