@@ -5,6 +5,8 @@ project(rtfgo VERSION 0.1.0 LANGUAGES C CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
+# compile_commands.json for clang-tidy (.ci/format-check).
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
@@ -16,12 +18,38 @@ option(RTFGO_WERROR "Treat warnings as errors" OFF)
 option(RTFGO_BUILD_TESTS "Build the tests" ON)
 option(RTFGO_BUILD_BENCH "Build the benchmarks" ON)
 
+set(RTFGO_SANITIZE "" CACHE STRING
+  "Sanitizers for rtfgo's own targets, a list passed to -fsanitize= (e.g. address;undefined or thread)")
+option(RTFGO_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only)" OFF)
+
 # Warnings for our own targets only (not for third-party headers).
 add_library(rtfgo_warnings INTERFACE)
 target_compile_options(rtfgo_warnings INTERFACE -Wall -Wextra -Wpedantic)
 if(RTFGO_WERROR)
   target_compile_options(rtfgo_warnings INTERFACE -Werror)
 endif()
+
+# Sanitizer and fuzzing instrumentation, carried by rtfgo_warnings because every
+# rtfgo target (library, executable, test) links it; third-party libraries stay
+# uninstrumented. Any finding aborts (no recovery), so a test that trips a
+# sanitizer fails.
+add_library(rtfgo_sanitize INTERFACE)
+if(RTFGO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "RTFGO_FUZZ=ON needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  list(APPEND RTFGO_SANITIZE address undefined)
+  list(REMOVE_DUPLICATES RTFGO_SANITIZE)
+  # Coverage for the code under test; the fuzz executables add -fsanitize=fuzzer (libFuzzer's main).
+  target_compile_options(rtfgo_sanitize INTERFACE -fsanitize=fuzzer-no-link)
+endif()
+if(RTFGO_SANITIZE)
+  list(JOIN RTFGO_SANITIZE "," rtfgo_sanitizers)
+  target_compile_options(rtfgo_sanitize INTERFACE
+    -fsanitize=${rtfgo_sanitizers} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(rtfgo_sanitize INTERFACE -fsanitize=${rtfgo_sanitizers})
+endif()
+target_link_libraries(rtfgo_warnings INTERFACE rtfgo_sanitize)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
@@ -48,4 +76,7 @@ if(RTFGO_BUILD_TESTS)
 endif()
 if(RTFGO_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(RTFGO_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -19,8 +19,15 @@ foreach(src ${RTFGO_TEST_SOURCES})
     $<$<TARGET_EXISTS:rtfgo_replay>:rtfgo_replay>
     Ceres::ceres PkgConfig::GEOGRAPHICLIB nlohmann_json::nlohmann_json
     GTest::gtest GTest::gtest_main rtfgo_warnings)
+  # Label "threads": the server, client and load tests (worker pools, DDS
+  # listeners, pollers), the set .ci/sanitize runs under ThreadSanitizer.
+  set(labels unit)
+  if(name MATCHES "^(server_|client_|load_)")
+    set(labels threads)
+  endif()
   gtest_discover_tests(${name}
-    PROPERTIES TIMEOUT 300 ENVIRONMENT "RTFGO_SOURCE_DIR=${PROJECT_SOURCE_DIR};RTFGO_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
+    PROPERTIES TIMEOUT 300 LABELS ${labels}
+      ENVIRONMENT "RTFGO_SOURCE_DIR=${PROJECT_SOURCE_DIR};RTFGO_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
     DISCOVERY_TIMEOUT 60)
 endforeach()
 
