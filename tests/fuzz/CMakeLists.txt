@@ -1,0 +1,20 @@
+# libFuzzer targets (RTFGO_FUZZ=ON, clang): one executable per parser,
+# fuzz_<name>, with its seed corpus in corpus/<name>/; .ci/fuzz runs each for a
+# bounded time. The code under test is instrumented through rtfgo_warnings
+# (top-level CMakeLists.txt); -fsanitize=fuzzer here adds libFuzzer's main.
+set(RTFGO_FUZZ_TARGETS nmea rtklib_pos imu_csv config_json)
+if(TARGET rtfgo_server_core)
+  list(APPEND RTFGO_FUZZ_TARGETS json_codec)
+endif()
+
+add_custom_target(rtfgo-fuzz)
+foreach(name ${RTFGO_FUZZ_TARGETS})
+  add_executable(fuzz_${name} fuzz_${name}.cc)
+  target_include_directories(fuzz_${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(fuzz_${name} PRIVATE rtfgo::io rtfgo_warnings)
+  if(name STREQUAL "json_codec")
+    target_link_libraries(fuzz_${name} PRIVATE rtfgo::server)
+  endif()
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  add_dependencies(rtfgo-fuzz fuzz_${name})
+endforeach()
