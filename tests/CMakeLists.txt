@@ -8,6 +8,14 @@ add_library(rtfgo::sim ALIAS rtfgo_sim)
 target_include_directories(rtfgo_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_sim PUBLIC rtfgo::estimator PRIVATE rtfgo_warnings)
 
+# Per-test timeout, s. The Debug sanitizer trees run the Eigen/Ceres-heavy
+# tests 5-10x slower than Release.
+if(RTFGO_SANITIZE)
+  set(RTFGO_TEST_TIMEOUT 1800)
+else()
+  set(RTFGO_TEST_TIMEOUT 300)
+endif()
+
 # Every tests/<name>_test.cc is one GoogleTest binary.
 # Tests that need the core's private headers include them as "estimator/...".
 file(GLOB RTFGO_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cc)
@@ -26,7 +34,7 @@ foreach(src ${RTFGO_TEST_SOURCES})
     set(labels threads)
   endif()
   gtest_discover_tests(${name}
-    PROPERTIES TIMEOUT 300 LABELS ${labels}
+    PROPERTIES TIMEOUT ${RTFGO_TEST_TIMEOUT} LABELS ${labels}
       ENVIRONMENT "RTFGO_SOURCE_DIR=${PROJECT_SOURCE_DIR};RTFGO_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
     DISCOVERY_TIMEOUT 60)
 endforeach()
@@ -49,6 +57,9 @@ if(TARGET rtfgo_client AND TARGET rtfgo_server_core)
     get_filename_component(name ${src} NAME_WE)
     if(name MATCHES "^client_")
       target_link_libraries(${name} PRIVATE rtfgo::client rtfgo::server $<$<TARGET_EXISTS:rtfgo_stream>:rtfgo_stream>)
+      if(name STREQUAL "client_install_test" AND RTFGO_SANITIZE)
+        target_compile_definitions(${name} PRIVATE RTFGO_TEST_SANITIZERS="${rtfgo_sanitizers}")
+      endif()
     endif()
   endforeach()
 endif()

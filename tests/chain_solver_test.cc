@@ -98,6 +98,7 @@ TEST(ChainSolver, MatchesCeresOnRandomChains) {
     co.max_iterations = 50;
     co.function_tolerance = 1e-12;
     co.parameter_tolerance = 1e-12;
+    co.max_time_s = 10.0;  // converged, as Ceres below, however slow the build (the 50 ms cap is for real time)
     const ChainSolverSummary s = solveChain(poses, sbs, mine.factors, co);
     ASSERT_TRUE(s.usable) << s.termination;
     EXPECT_LT(s.final_cost, s.initial_cost);

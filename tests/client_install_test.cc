@@ -81,8 +81,13 @@ int main() {
 }
 )";
   // Only the prefix: Ceres, httplib, DDS and JSON are not needed to consume it.
+  // A sanitized library needs its sanitizer runtime linked into the program too.
+  std::string link_flags;
+#ifdef RTFGO_TEST_SANITIZERS
+  link_flags = " '-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=" RTFGO_TEST_SANITIZERS "'";
+#endif
   ASSERT_EQ(run("cmake -S '" + consumer.string() + "' -B '" + (consumer / "b").string() +
-                    "' -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH='" + prefix.string() + "'",
+                    "' -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH='" + prefix.string() + "'" + link_flags,
                 tmp / "configure.log"),
             0)
       << slurp(tmp / "configure.log");
