@@ -30,6 +30,7 @@ EstimatorOptions matchedOptions(const sim::SimData& d) {
   o.gnss_cov_scale = 1.0;    // the simulator reports its true sigmas
   o.nhc = false;             // the simulated body slips freely? keep the model exact
   o.zupt = true;
+  o.max_solve_time_s = 10.0;  // no wall-clock cap: the accuracy must not depend on the machine's speed
   return o;
 }
 
