@@ -13,9 +13,12 @@
 #include "rtfgo/client.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"
+#include "tests/support/wait.h"
 
 namespace rtfgo {
 namespace {
+
+using rtfgo::test::waitFor;
 
 namespace st = server::testing;
 
@@ -72,10 +75,7 @@ TEST(ClientBatching, TimerSendsABatchOnceItsFirstSampleWaitedThePeriod) {
     const auto t0 = std::chrono::steady_clock::now();
     ASSERT_TRUE(s.addImu(imuAt(2 * round)).ok());
     ASSERT_TRUE(s.addImu(imuAt(2 * round + 1)).ok());
-    while (s.stats().batches_sent < static_cast<std::uint64_t>(round + 1) &&
-           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(10)) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
+    ASSERT_TRUE(waitFor([&] { return s.stats().batches_sent >= static_cast<std::uint64_t>(round + 1); }, 10.0));
     const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ASSERT_EQ(s.stats().batches_sent, static_cast<std::uint64_t>(round + 1));
     EXPECT_GE(waited_s, 0.25);  // never before the period
@@ -136,7 +136,7 @@ TEST(ClientBatching, ErrorsComeBackAsValues) {
   timed.flush_rate_hz = 50.0;
   BufferedSender t(c, "missing", timed);
   ASSERT_TRUE(t.addImu(imuAt(0)).ok());  // buffered
-  for (int i = 0; i < 2000 && t.stats().errors == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(waitFor([&] { return t.stats().errors > 0; }, 10.0));
   ASSERT_EQ(t.stats().errors, 1u);
   EXPECT_EQ(t.addImu(imuAt(1)).code(), StatusCode::kNotFound);  // the timer flush's error
 }

@@ -25,9 +25,12 @@
 #include "server/test_http_server.h"
 #include "server/test_support.h"
 #include "tests/support/netns.h"
+#include "tests/support/wait.h"
 
 namespace rtfgo::server {
 namespace {
+
+using rtfgo::test::waitFor;
 
 // Distinct per process (and from server_dds_test's 100..199) outside a namespace.
 int testDomain(int k) { return 200 + 3 * static_cast<int>(getpid() % 10) + k; }
@@ -90,11 +93,12 @@ struct RawClient {
     dds_wire::takeAll<rtfgo_dds_IngestAck>(ack_r, [this](const rtfgo_dds_IngestAck& a) { acks.push_back(a); });
   }
   bool waitAcks(std::size_t n) {
-    for (int i = 0; i < 2000 && acks.size() < n; ++i) {
-      drain();
-      if (acks.size() < n) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return acks.size() >= n;
+    return waitFor(
+        [&] {
+          drain();
+          return acks.size() >= n;
+        },
+        30.0);
   }
 
   std::unique_ptr<dds_wire::Participant> pp;
@@ -240,14 +244,15 @@ TEST(ServerDdsReceive, AdapterStopsCleanlyWhileBatchesArrive) {
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
   });
-  while (written.load() < 100) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_TRUE(waitFor([&] { return written.load() >= 100; }, 30.0));
   dds.value().reset();  // while the writer is sending
   const std::size_t at_stop = written.load();
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  EXPECT_TRUE(waitFor([&] { return written.load() > at_stop; }, 30.0));  // the writer went on (nothing blocked it)
   stop.store(true);
   writer.join();
-  EXPECT_GT(written.load(), at_stop);  // the writer went on (nothing blocked it)
   // What the adapter had taken is processed; nothing arrives after it is gone.
+  EXPECT_TRUE(
+      waitFor([&] { return svc.getSession("rx-stop").ok() && svc.getSession("rx-stop")->queued_samples == 0; }, 30.0));
   Outcome<SessionInfo> s1 = svc.getSession("rx-stop");
   ASSERT_TRUE(s1.ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -21,15 +21,18 @@
 #include <map>
 #include <thread>
 
-#include "tests/support/netns.h"
 #include "io/config_json.h"
 #include "rtfgo.h"
 #include "server/dds_adapter.h"
 #include "server/http_server.h"
 #include "server/test_support.h"
+#include "tests/support/netns.h"
+#include "tests/support/wait.h"
 
 namespace rtfgo::server {
 namespace {
+
+using rtfgo::test::waitFor;
 
 // Domain ids differ per process so parallel runs outside a namespace do not mix.
 int testDomain() { return 100 + static_cast<int>(getpid() % 100); }
@@ -79,12 +82,12 @@ struct Client {
   }
   ~Client() { dds_delete(participant); }
   bool waitMatched(dds_entity_t w) {
-    for (int i = 0; i < 500; ++i) {
-      dds_publication_matched_status_t st;
-      if (dds_get_publication_matched_status(w, &st) == DDS_RETCODE_OK && st.current_count > 0) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    return false;
+    return waitFor(
+        [&] {
+          dds_publication_matched_status_t st;
+          return dds_get_publication_matched_status(w, &st) == DDS_RETCODE_OK && st.current_count > 0;
+        },
+        10.0);
   }
   void sendImu(const std::string& vid, const IngestBatch& b) {
     rtfgo_dds_ImuBatch m;
@@ -132,11 +135,12 @@ struct Client {
     dds_wire::takeAll<rtfgo_dds_Estimate>(sm_r, [this](const rtfgo_dds_Estimate& e) { smoothed.push_back(e); });
   }
   bool waitAcks(std::size_t n) {
-    for (int i = 0; i < 1000 && acks.size() < n; ++i) {
-      drain();
-      if (acks.size() < n) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return acks.size() >= n;
+    return waitFor(
+        [&] {
+          drain();
+          return acks.size() >= n;
+        },
+        30.0);
   }
   dds_entity_t participant, imu_w, gnss_w, ack_r, sm_r;
   std::vector<rtfgo_dds_IngestAck> acks;
@@ -228,10 +232,12 @@ TEST(ServerDds, StreamOverDdsMatchesInProcessEstimator) {
   EXPECT_EQ(tj["estimates"][0]["t_ns"].get<TimeNs>(), ref[0].t_ns);
   http.stop();
   // The same smoothed estimates came out over DDS, with latency metadata.
-  for (int i = 0; i < 200 && cl.smoothed.size() < ref.size(); ++i) {
-    cl.drain();
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  waitFor(
+      [&] {
+        cl.drain();
+        return cl.smoothed.size() >= ref.size();
+      },
+      30.0);
   ASSERT_EQ(cl.smoothed.size(), ref.size());
   for (std::size_t i = 0; i < ref.size(); ++i) {
     EXPECT_EQ(cl.smoothed[i].t_ns, ref[i].t_ns);

@@ -20,14 +20,17 @@
 #include "io/config_json.h"
 #include "io/gnss_file.h"
 #include "io/imu_csv.h"
-#include "server/test_http_server.h"
 #include "server/http_server.h"
 #include "server/json_codec.h"
+#include "server/test_http_server.h"
 #include "server/test_support.h"
+#include "tests/support/wait.h"
 #include "tools/replay/replay.h"
 
 namespace rtfgo::server {
 namespace {
+
+using rtfgo::test::waitFor;
 
 using json = nlohmann::json;
 using json_codec::BatchShape;
@@ -205,9 +208,7 @@ TEST(ServerHttp, OverloadStatuses) {
     auto r = c2.Post("/v1/sessions/a/measurements", batchJson(b[1], BatchShape::kMixed), "application/json");
     status1 = r ? r->status : -1;
   });
-  while (f.svc.metricsText().find("rtfgo_queued_samples 10") == std::string::npos) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
+  ASSERT_TRUE(waitFor([&] { return f.svc.metricsText().find("rtfgo_queued_samples 10") != std::string::npos; }, 30.0));
   expectError(c.Post("/v1/sessions/a/measurements", batchJson(b[2], BatchShape::kMixed), "application/json"), 429,
               "too_many_requests");
   expectError(c.Post("/v1/sessions/b/measurements", batchJson(b[0], BatchShape::kMixed), "application/json"), 503,

@@ -16,9 +16,12 @@
 #include "io/config_json.h"
 #include "server/service.h"
 #include "server/test_support.h"
+#include "tests/support/wait.h"
 
 namespace rtfgo::server {
 namespace {
+
+using rtfgo::test::waitFor;
 
 using testing::makeBatches;
 using testing::matchedOptions;
@@ -302,9 +305,7 @@ TEST(ServerService, IdleSessionsAreClosed) {
   SessionSpec keep = spec("keep");
   keep.idle_timeout_s = 100.0;
   ASSERT_TRUE(svc.createSession(keep).ok());
-  for (int i = 0; i < 40 && svc.listSessions().size() > 1; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  EXPECT_TRUE(waitFor([&] { return svc.listSessions().size() <= 1; }, 10.0));
   const std::vector<SessionInfo> left = svc.listSessions();
   ASSERT_EQ(left.size(), 1u);
   EXPECT_EQ(left[0].vehicle_id, "keep");

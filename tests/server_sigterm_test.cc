@@ -17,9 +17,12 @@
 
 #include "server/json_codec.h"
 #include "server/test_support.h"
+#include "tests/support/wait.h"
 
 namespace rtfgo::server {
 namespace {
+
+using rtfgo::test::waitFor;
 
 std::string serverBinary() {
   char buf[4096];
@@ -62,14 +65,12 @@ TEST(ServerSigterm, ServesThenExitsCleanlyOnSigterm) {
   ASSERT_EQ(kill(pid, SIGTERM), 0);
   int status = 0;
   pid_t done = 0;
-  for (int i = 0; i < 200 && done == 0; ++i) {
-    done = waitpid(pid, &status, WNOHANG);
-    if (done == 0) std::this_thread::sleep_for(std::chrono::milliseconds(25));
-  }
+  // Generous: a sanitizer build drains and exits much slower than Release.
+  waitFor([&] { return (done = waitpid(pid, &status, WNOHANG)) != 0; }, 30.0);
   if (done == 0) {
     kill(pid, SIGKILL);
     waitpid(pid, &status, 0);
-    FAIL() << "rtfgo-server did not exit within 5 s of SIGTERM";
+    FAIL() << "rtfgo-server did not exit within 30 s of SIGTERM";
   }
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
