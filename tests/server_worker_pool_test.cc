@@ -20,7 +20,9 @@ struct Hold {
   std::promise<void> entered, release;
   std::shared_future<void> released{release.get_future().share()};
   void submitTo(WorkerPool* pool) {
-    ASSERT_TRUE(pool->submit(0, this, [this] {
+    // The worker waits on its own copy of `released`: it may wake after the
+    // Hold (a test's local) is gone.
+    ASSERT_TRUE(pool->submit(0, this, [this, released = released] {
       entered.set_value();
       released.wait();
     }));
