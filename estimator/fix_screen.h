@@ -25,7 +25,10 @@
 //                                              re-anchor at the fix (the run needs known
 //                                              steps: fixes at most kMaxStepInterval_s apart)
 //   absolute fail, not step-consistent      -> reject (the receiver, not the IMU, moved)
-//   silent for reanchor_outage_s            -> re-anchor at the first step-consistent fix; in
+//   silent for reanchor_outage_s, absolute
+//   pass                                    -> as without the silence (the prediction explains it)
+//   silent for reanchor_outage_s, absolute
+//   fail or untested                        -> re-anchor at the first step-consistent fix; in
 //                                              check-only mode an unknown step (the usual
 //                                              case after an outage) counts as consistent;
 //                                              at any fix after 3 x reanchor_outage_s

@@ -110,11 +110,13 @@ TEST(Initializer, ABlunderAmongTheFirstFixesDoesNotStartTheSession) {
   EXPECT_LT(std::abs(r->x0.v_w.y()), 0.5);
 }
 
-// The oldest fix of a short window has the most leverage on the fitted line: a 60 m
-// height jump there pulls the line through itself (its own residual from the fit of
-// all five is 24 m, chi^2 11.5 against its 5 m x sqrt(2) sigma: inside the 0.999 bound)
-// and tilts the velocity by 12 m/s. Tested against the line through the others it
-// stands out (chi^2 29) and is left out; the session starts on the other four.
+// The oldest fix of a window has the most leverage on the fitted line: a 60 m height
+// jump there pulls the line through itself (its own residual from the fit of all five
+// is 24 m, chi^2 11.5 against its 5 m x sqrt(2) sigma: inside the 0.999 bound) and tilts
+// the velocity by 12 m/s. Tested against the line through the other four it stands out
+// (chi^2 29) and is left out. The Initializer is given the five fixes in turn and the
+// result at the fifth is checked: with only three fixes (chi^2 12 for every one) the
+// test has no power, and an Estimator would have started on the first result.
 TEST(Initializer, AHighLeverageBlunderIsLeftOutOfTheStart) {
   std::mt19937 rng(7);
   const ImuBuffer imu = quietImu(12.0, &rng);
