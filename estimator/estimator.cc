@@ -56,8 +56,7 @@ Result<std::vector<UpdateSummary>> Estimator::addImu(const ImuSample& s) {
   ++m.counters.imu_accepted;
   if (m.init) m.init->observeImu(m.imu);
   if (m.prop && s.t_ns > prev_t) {
-    m.prop->integrate(nsToSeconds(s.t_ns - prev_t), 0.5 * (prev.f_b + s.f_b),
-                      0.5 * (prev.w_b + s.w_b) - m.earthRateBody());
+    m.prop->integrate(nsToSeconds(s.t_ns - prev_t), 0.5 * (prev.f_b + s.f_b), 0.5 * (prev.w_b + s.w_b));
   }
   m.process(&out);
   return out;

@@ -23,7 +23,7 @@ void Estimator::Impl::addNode(TimeNs t_ns, const std::optional<GnssMeasurement>&
   in.is_gnss_epoch = is_gnss_epoch;
   in.w_b_radps = imu.at(t_ns).w_b - smoother->newest().b_g;
   in.zupt = options.zupt && stationaryAt(*smoother, imu, options, g_w, t_ns, in.pre);
-  const NavState x_pred = in.pre->predict(smoother->newest(), g_w);
+  const NavState x_pred = smoother->predictState(*in.pre);
   smoother->addNode(in, summary);
   ++counters.nodes;
   if (summary->robust_window) ++counters.robust_window_updates;
@@ -61,13 +61,11 @@ bool Estimator::Impl::silentTooLong(TimeNs t_ns) const {
   return nsToSeconds(t_ns - last_accepted_fix_t_ns) > options.reanchor_outage_s;
 }
 
-// Earth rate seen by the gyro, in the body frame of the newest state (zero unless
-// earth_rotation): w_ie_b = R_w_bᵀ ω_ie_w, ω_ie_w at the origin latitude. The
-// compensation is on the rates only (the Coriolis term, ~2e-3 m/s^2 at 10 m/s, is
-// below MEMS accelerometer noise and is not modelled).
+// Earth rate seen by the gyro in the body frame of the newest state, the start of
+// every preintegration from it (zero unless earth_rotation; earth_model.h).
 Eigen::Vector3d Estimator::Impl::earthRateBody() const {
-  if (!options.earth_rotation || !smoother || !smoother->initialized()) return Eigen::Vector3d::Zero();
-  return smoother->newest().q_w_b.conjugate() * earthRateEnu(frame.lat0_deg());
+  if (!smoother || !smoother->initialized() || !smoother->earth().rotating()) return Eigen::Vector3d::Zero();
+  return smoother->earth().earthRateBody(smoother->newest().q_w_b.toRotationMatrix());
 }
 
 // Antenna position the fix of the state's stamp sees (GnssPositionTimeOffsetFactor):
@@ -80,13 +78,15 @@ Eigen::Vector3d Estimator::Impl::antennaAtFix(const NavState& x, const Eigen::Ve
 void Estimator::Impl::resetPropagation() {
   const NavState& x = smoother->newest();
   prop = std::make_shared<Preintegration>(x.b_a, x.b_g, options.imu);
-  if (!imu.empty() && imu.newest() > x.t_ns) imu.integrate(x.t_ns, imu.newest(), prop.get(), earthRateBody());
+  prop->setEarthRate(earthRateBody());
+  if (!imu.empty() && imu.newest() > x.t_ns) imu.integrate(x.t_ns, imu.newest(), prop.get());
 }
 
 std::shared_ptr<Preintegration> Estimator::Impl::preintegrate(TimeNs t1_ns) const {
   const NavState& x = smoother->newest();
   auto pre = std::make_shared<Preintegration>(x.b_a, x.b_g, options.imu);
-  imu.integrate(x.t_ns, t1_ns, pre.get(), earthRateBody());
+  pre->setEarthRate(earthRateBody());
+  imu.integrate(x.t_ns, t1_ns, pre.get());
   return pre;
 }
 

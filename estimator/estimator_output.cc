@@ -151,7 +151,7 @@ Estimate Estimator::current(TimeNs t_ns) const {
       return e;
     }
     auto ext = std::make_shared<Preintegration>(*m.prop);
-    ext->integrate(nsToSeconds(t_ns - m.imu.newest()), m.imu.back().f_b, m.imu.back().w_b - m.earthRateBody());
+    ext->integrate(nsToSeconds(t_ns - m.imu.newest()), m.imu.back().f_b, m.imu.back().w_b);
     m.smoother->predict(ext, &x, &P);
   } else {
     m.smoother->predict(m.preintegrate(t_ns), &x, &P);  // between the newest node and sample

@@ -27,8 +27,7 @@ ImuSample ImuBuffer::at(TimeNs t_ns) const {
   return lerp(*(it - 1), *it, t_ns);
 }
 
-double ImuBuffer::integrate(TimeNs t0_ns, TimeNs t1_ns, Preintegration* pre,
-                            const Eigen::Vector3d& w_bias_b) const {
+double ImuBuffer::integrate(TimeNs t0_ns, TimeNs t1_ns, Preintegration* pre) const {
   if (samples_.empty() || t1_ns <= t0_ns) return 0.0;
   // Knots: t0, every sample time strictly inside (t0, t1), t1.
   auto it = std::upper_bound(samples_.begin(), samples_.end(), t0_ns,
@@ -39,7 +38,7 @@ double ImuBuffer::integrate(TimeNs t0_ns, TimeNs t1_ns, Preintegration* pre,
     const double dt_s = nsToSeconds(next.t_ns - prev.t_ns);
     if (dt_s <= 0.0) return;
     max_gap_s = std::max(max_gap_s, dt_s);
-    pre->integrate(dt_s, 0.5 * (prev.f_b + next.f_b), 0.5 * (prev.w_b + next.w_b) - w_bias_b);
+    pre->integrate(dt_s, 0.5 * (prev.f_b + next.f_b), 0.5 * (prev.w_b + next.w_b));
     prev = next;
   };
   for (; it != samples_.end() && it->t_ns < t1_ns; ++it) step(*it);

@@ -27,11 +27,10 @@ class ImuBuffer {
   // Measurement at t (linear interpolation; held constant outside the buffer).
   ImuSample at(TimeNs t_ns) const;
 
-  // Integrates [t0, t1] into `pre`. `w_bias_b` is subtracted from every rate
-  // sample (e.g. Earth rate in body; zero by default). Returns the longest gap
-  // between the samples used, s (0 if none). Requires t0 <= t1.
-  double integrate(TimeNs t0_ns, TimeNs t1_ns, Preintegration* pre,
-                   const Eigen::Vector3d& w_bias_b = Eigen::Vector3d::Zero()) const;
+  // Integrates [t0, t1] into `pre` (which applies its own Earth-rate correction,
+  // Preintegration::setEarthRate). Returns the longest gap between the samples
+  // used, s (0 if none). Requires t0 <= t1.
+  double integrate(TimeNs t0_ns, TimeNs t1_ns, Preintegration* pre) const;
 
   // Mean specific force and rate over [t0, t1]; false if no sample inside.
   bool mean(TimeNs t0_ns, TimeNs t1_ns, Eigen::Vector3d* f_b, Eigen::Vector3d* w_b) const;

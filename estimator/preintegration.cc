@@ -2,6 +2,7 @@
 // See preintegration.h for the discretization and the state order.
 #include "estimator/preintegration.h"
 
+#include <Eigen/LU>
 #include <cassert>
 #include <cmath>
 
@@ -36,6 +37,11 @@ Preintegration::Preintegration(const Eigen::Vector3d& b_a_lin, const Eigen::Vect
   var_a_ = noise.accel_white_mps2_sqrthz * noise.accel_white_mps2_sqrthz;
   var_g_ = noise.gyro_white_radps_sqrthz * noise.gyro_white_radps_sqrthz;
   resetDeltas();
+}
+
+void Preintegration::setEarthRate(const Eigen::Vector3d& w_ie_i_radps) {
+  w_ie_i_ = w_ie_i_radps;
+  earth_rate_ = !w_ie_i_.isZero(0.0);
 }
 
 void Preintegration::resetDeltas() {
@@ -93,7 +99,10 @@ void Preintegration::step(double dt, const Eigen::Vector3d& f_b, const Eigen::Ve
   using Eigen::Matrix3d;
   using Eigen::Vector3d;
   const Vector3d a = f_b - b_a_lin_;          // bias-corrected specific force
-  const Vector3d phi = (w_b - b_g_lin_) * dt;  // bias-corrected rotation increment
+  // Bias-corrected rotation increment against the Earth-fixed world (the Earth rate
+  // in the body frame of sample k is ΔR_kᵀ w_ie_i).
+  const Vector3d phi =
+      (earth_rate_ ? Vector3d(w_b - b_g_lin_ - dR_.transpose() * w_ie_i_) : Vector3d(w_b - b_g_lin_)) * dt;
   const double dt2 = dt * dt, half_dt2 = 0.5 * dt2;
 
   // Exp(φ) = I + A W + B W², Jr(φ) = I − B W + C W² ([F] eqs. 3, 8), W = hat(φ).
@@ -211,7 +220,7 @@ Eigen::Vector3d Preintegration::correctedDP(const Eigen::Vector3d& b_a,
 }
 
 // [F] eq. 33: R_j = R_i ΔR, v_j = v_i + g Δt + R_i Δv, p_j = p_i + v_i Δt + ½ g Δt² + R_i Δp.
-NavState Preintegration::predict(const NavState& i, const Eigen::Vector3d& g_w) const {
+NavState Preintegration::predict(const NavState& i, const Eigen::Vector3d& g_w, const Eigen::Vector3d& w_ie_w) const {
   const Eigen::Matrix3d R_i = i.q_w_b.normalized().toRotationMatrix();
   const double T = dt_s_;
   NavState j = i;
@@ -219,6 +228,11 @@ NavState Preintegration::predict(const NavState& i, const Eigen::Vector3d& g_w) 
   j.q_w_b = Eigen::Quaterniond(R_i * correctedDR(i.b_g)).normalized();
   j.v_w = i.v_w + g_w * T + R_i * correctedDV(i.b_a, i.b_g);
   j.p_w_b = i.p_w_b + i.v_w * T + 0.5 * g_w * T * T + R_i * correctedDP(i.b_a, i.b_g);
+  if (w_ie_w.isZero(0.0)) return j;
+  // Coriolis with v linear over the interval: (I + T hat(w)) v_j = v_j(no Coriolis) − T w × v_i.
+  const Eigen::Matrix3d A = Eigen::Matrix3d::Identity() + T * so3::hat(w_ie_w);
+  j.v_w = A.partialPivLu().solve(Eigen::Vector3d(j.v_w - T * w_ie_w.cross(i.v_w)));
+  j.p_w_b -= (T * T / 3.0) * w_ie_w.cross(Eigen::Vector3d(2.0 * i.v_w + j.v_w));
   return j;
 }
 

@@ -21,7 +21,13 @@
 // rotation error is kept in the i-frame (see step() in the .cc), so
 // covariance() and J_R_bg() return by value (a cheap conversion on read).
 //
-// Not modelled: Earth rotation (EstimatorOptions::earth_rotation), Coriolis.
+// Earth rotation (EstimatorOptions::earth_rotation, estimator/earth_model.h): the
+// gyro measures the rate against inertial space, the world frame w turns with the
+// Earth. setEarthRate() gives the Earth rate in the body frame at i; every sample is
+// corrected by it rotated into the sample's body frame, w_k − ΔR_kᵀ w_ie_i (exact
+// to first order in the rotation of the interval, unlike one constant
+// correction). The Coriolis force is a function of the velocity, so it is in
+// predict() and ImuFactor, not in the deltas (as GTSAM's omegaCoriolis).
 #pragma once
 
 #include <Eigen/Core>
@@ -40,6 +46,11 @@ class Preintegration {
   // b_a_lin / b_g_lin: bias linearization point. noise: continuous densities.
   Preintegration(const Eigen::Vector3d& b_a_lin, const Eigen::Vector3d& b_g_lin,
                  const ImuNoise& noise);
+
+  // Earth rate in the body frame at the start of the interval, rad/s; set before
+  // the first integrate() (the deltas integrated so far are not redone).
+  void setEarthRate(const Eigen::Vector3d& w_ie_i_radps);
+  const Eigen::Vector3d& earthRate() const { return w_ie_i_; }
 
   // Reserve storage for n raw samples (avoids regrowth in integrate()).
   void reserve(std::size_t n) { samples_.reserve(n); }
@@ -88,9 +99,14 @@ class Preintegration {
   Eigen::Vector3d correctedDP(const Eigen::Vector3d& b_a, const Eigen::Vector3d& b_g) const;
 
   // State at the end of the interval from `i` (biases held from i) under
-  // gravity g_w, e.g. (0, 0, -9.8) ([F] eq. 33 with the corrected deltas).
+  // gravity g_w, e.g. (0, 0, -9.8) ([F] eq. 33 with the corrected deltas), and
+  // in a world frame turning at w_ie_w the Coriolis acceleration −2 w_ie × v with
+  // v linear over the interval (the model of ImuFactor):
+  //   v_j = v_i + g T − T w_ie × (v_i + v_j) + R_i Δv
+  //   p_j = p_i + v_i T + ½ g T² − T² w_ie × (2 v_i + v_j) / 3 + R_i Δp.
   // t_ns = i.t_ns + round(dt_s * 1e9).
-  NavState predict(const NavState& i, const Eigen::Vector3d& g_w) const;
+  NavState predict(const NavState& i, const Eigen::Vector3d& g_w,
+                   const Eigen::Vector3d& w_ie_w = Eigen::Vector3d::Zero()) const;
 
  private:
   struct Sample {
@@ -103,6 +119,8 @@ class Preintegration {
   void step(double dt_s, const Eigen::Vector3d& f_b, const Eigen::Vector3d& w_b);
 
   Eigen::Vector3d b_a_lin_, b_g_lin_;
+  Eigen::Vector3d w_ie_i_ = Eigen::Vector3d::Zero();  // Earth rate, body frame at i, rad/s
+  bool earth_rate_ = false;
   ImuNoise noise_;
   // Noise variances per unit time (density^2), cached.
   double var_a_ = 0.0, var_g_ = 0.0;

@@ -57,9 +57,9 @@ bool transitionJacobians(const ImuFactor& imu, const BiasRandomWalkFactor& bias,
 
 }  // namespace
 
-FixedLagSmoother::FixedLagSmoother(const EstimatorOptions& options, const Eigen::Vector3d& g_w)
+FixedLagSmoother::FixedLagSmoother(const EstimatorOptions& options, const EarthModel& earth)
     : options_(options),
-      g_w_(g_w),
+      earth_(earth),
       lever_estimate_(options.l_b_ant_m),
       time_offset_estimate_(options.time_offset_s),
       chain_solver_(std::make_unique<ChainSolver>()) {
@@ -163,11 +163,17 @@ bool FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool 
   return true;
 }
 
+NavState FixedLagSmoother::predictState(const Preintegration& pre) const {
+  const NavState& i = nodes_.back()->x_cache;
+  return pre.predict(i, earth_.gravityOver(i.p_w_b, i.v_w, pre.dt_s()), earth_.w_ie_w());
+}
+
 void FixedLagSmoother::predict(const std::shared_ptr<const Preintegration>& pre, NavState* x, Matrix15d* P) const {
   const Node& i = *nodes_.back();
-  *x = pre->predict(i.x_cache, g_w_);
+  const Eigen::Vector3d g_w = earth_.gravityOver(i.x_cache.p_w_b, i.x_cache.v_w, pre->dt_s());
+  *x = pre->predict(i.x_cache, g_w, earth_.w_ie_w());
   // Linearized covariance recursion through the factors (see header).
-  ImuFactor imu(pre, g_w_);
+  ImuFactor imu(pre, g_w, earth_.w_ie_w());
   BiasRandomWalkFactor bias(pre->dt_s(), options_.imu);
   double pose_j[kPoseSize], sb_j[kSpeedBiasSize];
   x->toBlocks(pose_j, sb_j);
@@ -198,7 +204,9 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
   nodes_.push_back(std::move(node));
   problem_->AddParameterBlock(j->pose, kPoseSize, new PoseManifold());
   problem_->AddParameterBlock(j->sb, kSpeedBiasSize);
-  addFactor(new ImuFactor(input.pre, g_w_), nullptr,
+  addFactor(new ImuFactor(input.pre, earth_.gravityOver(i->x_cache.p_w_b, i->x_cache.v_w, input.pre->dt_s()),
+                          earth_.w_ie_w()),
+            nullptr,
             {{i, BlockKind::kPose}, {i, BlockKind::kSpeedBias}, {j, BlockKind::kPose}, {j, BlockKind::kSpeedBias}},
             input.pre);
   addFactor(new BiasRandomWalkFactor(input.pre->dt_s(), options_.imu), nullptr,

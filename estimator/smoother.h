@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "estimator/chain_solver.h"
+#include "estimator/earth_model.h"
 #include "estimator/factors/linear_prior_factor.h"
 #include "estimator/math/nav_state.h"
 #include "estimator/preintegration.h"
@@ -70,7 +71,8 @@ struct NodeOutput {
 
 class FixedLagSmoother {
  public:
-  FixedLagSmoother(const EstimatorOptions& options, const Eigen::Vector3d& g_w);
+  FixedLagSmoother(const EstimatorOptions& options, const EarthModel& earth);
+  const EarthModel& earth() const { return earth_; }
   ~FixedLagSmoother();
 
   bool initialized() const { return !nodes_.empty(); }
@@ -88,7 +90,8 @@ class FixedLagSmoother {
   TimeNs newestTime() const;
   std::int64_t newestId() const;
 
-  // IMU prediction from the newest node over `pre` with its covariance.
+  // IMU prediction from the newest node over `pre` (the state only, and with its covariance).
+  NavState predictState(const Preintegration& pre) const;
   void predict(const std::shared_ptr<const Preintegration>& pre, NavState* x, Matrix15d* P) const;
 
   // Appends a node, solves, marginalizes; fills the summary's solver fields.
@@ -166,7 +169,7 @@ class FixedLagSmoother {
   double stateCost(const Node& node) const;
 
   EstimatorOptions options_;
-  Eigen::Vector3d g_w_;
+  EarthModel earth_;  // gravity and Earth rate of the world frame (earth_model.h)
   ceres::Problem::Options problem_options_;
   std::unique_ptr<ceres::Problem> problem_;
   std::deque<std::unique_ptr<Node>> nodes_;

@@ -164,6 +164,49 @@ TEST(ImuFactor, ResidualIsZeroAtThePrediction) {
   }
 }
 
+// The Earth-fixed world frame (earth_model.h): the Coriolis terms are linear in v_i
+// and v_j. The Earth rate is exaggerated 1000x so that the columns it adds are well
+// above the finite-difference noise.
+const Eigen::Vector3d kEarthRateLarge = 1000.0 * Eigen::Vector3d(0.0, 6.74e-5, 2.76e-5);
+
+TEST(ImuFactor, CoriolisJacobiansMatchNumericAtRandomStates) {
+  for (unsigned seed : {31u, 32u, 33u}) {
+    SCOPED_TRACE(seed);
+    std::mt19937 rng(seed);
+    const auto pre = randomPreintegration(rng);
+    const ImuFactor f(pre, kG, kEarthRateLarge);
+    ASSERT_TRUE(f.valid());
+    NavState i = randomState(rng);
+    i.b_a = pre->b_a_lin() + randomVec(rng, 0.05);
+    i.b_g = pre->b_g_lin() + randomVec(rng, 0.01);
+    NavState j = pre->predict(i, kG, kEarthRateLarge);
+    j.p_w_b += randomVec(rng, 2.0);
+    j.v_w += randomVec(rng, 1.0);
+    j.q_w_b = j.q_w_b * so3::expQ(randomVec(rng, 0.4));
+    expectJacobiansMatch(f, Blocks(i, j));
+    // The Coriolis terms are really there: the factor without them disagrees.
+    const ImuFactor plain(pre, kG);
+    EXPECT_GT((f.unwhitenedResidual(i, j) - plain.unwhitenedResidual(i, j)).norm(), 0.1);
+  }
+}
+
+TEST(ImuFactor, CoriolisResidualIsZeroAtThePrediction) {
+  for (unsigned seed : {41u, 42u}) {
+    std::mt19937 rng(seed);
+    const auto pre = randomPreintegration(rng);
+    const ImuFactor f(pre, kG, kEarthRateLarge);
+    const NavState i = randomState(rng);
+    const NavState j = pre->predict(i, kG, kEarthRateLarge);
+    EXPECT_LT(f.unwhitenedResidual(i, j).norm(), 1e-9);
+    // Against the prediction of a world that does not turn, the velocity residual is
+    // the Coriolis change T w × (v_i + v_j) in the body frame of i.
+    const NavState j0 = pre->predict(i, kG);
+    const double T = pre->dt_s();
+    const Eigen::Vector3d dv_coriolis_w = j.v_w - j0.v_w;
+    EXPECT_LT((dv_coriolis_w + T * kEarthRateLarge.cross(i.v_w + j.v_w)).norm(), 1e-9);
+  }
+}
+
 TEST(ImuFactor, WhiteningMatchesTheCovariance) {
   std::mt19937 rng(21);
   const auto pre = randomPreintegration(rng);

@@ -28,7 +28,7 @@ ImuBuffer levelImu(double t_move_s, double accel_mps2) {
 struct Case {
   EstimatorOptions options;
   Eigen::Vector3d g_w = Eigen::Vector3d(0.0, 0.0, -kG);
-  FixedLagSmoother smoother{options, g_w};
+  FixedLagSmoother smoother{options, EarthModel::flat(g_w)};
 };
 
 // Starts the smoother at t0 with velocity v_w and decides for a node at t1.

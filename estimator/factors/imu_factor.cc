@@ -21,10 +21,11 @@ constexpr double kAbsoluteFloor = 1e-24;
 
 }  // namespace
 
-ImuFactor::ImuFactor(std::shared_ptr<const Preintegration> pre, const Eigen::Vector3d& g_w)
-    : pre_(std::move(pre)), g_w_(g_w) {
+ImuFactor::ImuFactor(std::shared_ptr<const Preintegration> pre, const Eigen::Vector3d& g_w,
+                     const Eigen::Vector3d& w_ie_w)
+    : pre_(std::move(pre)), g_w_(g_w), w_ie_w_(w_ie_w), coriolis_(!w_ie_w.isZero(0.0)) {
   sqrt_info_.setZero();
-  if (!pre_ || pre_->numSamples() == 0 || !g_w_.allFinite()) return;
+  if (!pre_ || pre_->numSamples() == 0 || !g_w_.allFinite() || !w_ie_w_.allFinite()) return;
   const Matrix9d raw = pre_->covariance();
   Matrix9d cov = 0.5 * (raw + raw.transpose());
   if (!cov.allFinite()) return;
@@ -63,8 +64,12 @@ void ImuFactor::rawResidual(double const* const* parameters, Vector9d* r, RawJac
 
   // [F] eq. 45.
   const Matrix3d R_iT = R_i.transpose();
-  const Vector3d dp_w = p_j - p_i - v_i * T - 0.5 * T * T * g_w_;
-  const Vector3d dv_w = v_j - v_i - T * g_w_;
+  Vector3d dp_w = p_j - p_i - v_i * T - 0.5 * T * T * g_w_;
+  Vector3d dv_w = v_j - v_i - T * g_w_;
+  if (coriolis_) {
+    dv_w += T * w_ie_w_.cross(Vector3d(v_i + v_j));
+    dp_w += (T * T / 3.0) * w_ie_w_.cross(Vector3d(2.0 * v_i + v_j));
+  }
   const Matrix3d E = dR_c.transpose() * R_iT * R_j;  // Exp(r_ΔR)
   const Vector3d r_R = so3::log(E);
   const Vector3d dp_b = R_iT * dp_w;
@@ -101,6 +106,14 @@ void ImuFactor::rawResidual(double const* const* parameters, Vector9d* r, RawJac
   // v_j.
   J->v_j.setZero();
   J->v_j.block<3, 3>(6, 0) = R_iT;
+  if (coriolis_) {
+    // The Coriolis terms are linear in the velocities: d(w × v)/dv = hat(w).
+    const Matrix3d W = so3::hat(w_ie_w_);
+    J->speed_bias_i.block<3, 3>(0, 0) += (2.0 * T * T / 3.0) * R_iT * W;
+    J->speed_bias_i.block<3, 3>(6, 0) += T * R_iT * W;
+    J->v_j.block<3, 3>(0, 0) = (T * T / 3.0) * R_iT * W;
+    J->v_j.block<3, 3>(6, 0) += T * R_iT * W;
+  }
 }
 
 bool ImuFactor::Evaluate(double const* const* parameters, double* residuals,

@@ -5,8 +5,14 @@
 // Parameter blocks: pose_i[7], speed_bias_i[9], pose_j[7], speed_bias_j[9].
 // Residual (before whitening) r = [r_Δp, r_ΔR, r_Δv]:
 //   r_ΔR = Log( ΔR(b_g)ᵀ R_iᵀ R_j )
-//   r_Δv = R_iᵀ (v_j − v_i − g Δt) − Δv(b)
-//   r_Δp = R_iᵀ (p_j − p_i − v_i Δt − ½ g Δt²) − Δp(b)
+//   r_Δv = R_iᵀ (v_j − v_i − g Δt + Δt w_ie × (v_i + v_j)) − Δv(b)
+//   r_Δp = R_iᵀ (p_j − p_i − v_i Δt − ½ g Δt² + Δt² w_ie × (2 v_i + v_j) / 3) − Δp(b)
+// with w_ie the Earth rate in the world frame: the Coriolis acceleration −2 w_ie × v
+// of the Earth-fixed world frame, v linear over the interval (zero when Earth
+// rotation is off; earth_model.h). g is the gravity over the interval when the
+// factor is built (EarthModel::gravityOver, from node i's estimate): its gradient,
+// ~3e-6 s⁻² per metre, is far below what a node's position error changes within
+// one factor.
 // whitened by the sqrt information W (Wᵀ W = Σ⁻¹, Σ the preintegrated 9x9
 // covariance plus a small diagonal floor): e = W r. Biases of node i enter
 // only through the first-order correction; b_j does not enter (its columns
@@ -32,8 +38,10 @@ class ImuFactor : public ceres::SizedCostFunction<9, 7, 9, 7, 9> {
 
   // `pre` is treated as immutable from here on (its sqrt information is
   // computed once); build a new factor after Preintegration::reintegrate().
-  // g_w: gravity in the world frame, e.g. (0, 0, -9.8).
-  ImuFactor(std::shared_ptr<const Preintegration> pre, const Eigen::Vector3d& g_w);
+  // g_w: gravity in the world frame, e.g. (0, 0, -9.8); w_ie_w: Earth rate in the
+  // world frame (rad/s), zero in a non-rotating world.
+  ImuFactor(std::shared_ptr<const Preintegration> pre, const Eigen::Vector3d& g_w,
+            const Eigen::Vector3d& w_ie_w = Eigen::Vector3d::Zero());
 
   // False if the covariance was not usable (non-finite, not positive definite,
   // no samples); Evaluate() then returns false.
@@ -48,6 +56,7 @@ class ImuFactor : public ceres::SizedCostFunction<9, 7, 9, 7, 9> {
   const Matrix9d& sqrtInformation() const { return sqrt_info_; }  // W, lower-triangular
   const Preintegration& preintegration() const { return *pre_; }
   const Eigen::Vector3d& g_w() const { return g_w_; }
+  const Eigen::Vector3d& w_ie_w() const { return w_ie_w_; }
 
  private:
   std::shared_ptr<const Preintegration> pre_;
@@ -63,6 +72,8 @@ class ImuFactor : public ceres::SizedCostFunction<9, 7, 9, 7, 9> {
   void rawResidual(double const* const* parameters, Vector9d* r, RawJacobians* J) const;
 
   Eigen::Vector3d g_w_;
+  Eigen::Vector3d w_ie_w_;
+  bool coriolis_ = false;
   Matrix9d sqrt_info_;
   bool valid_ = false;
 };

@@ -29,7 +29,7 @@ struct EstimatorOptions {
   Eigen::Vector3d l_b_ant_m = Eigen::Vector3d::Zero();     // antenna lever arm, body frame, m
   Eigen::Vector3d l_b_out_m = Eigen::Vector3d::Zero();     // output reference point lever arm, body frame, m (0 = IMU)
   Eigen::Matrix3d R_v_b = Eigen::Matrix3d::Identity();      // body -> vehicle FRD rotation
-  bool earth_rotation = false;            // compensate Earth rotation in preintegration
+  bool earth_rotation = false;  // Earth-fixed physics: Earth rate, Coriolis, normal gravity (estimator/earth_model.h)
   bool estimate_lever_arm = false;        // estimate l_b_ant_m online (one block; prior l_b_ant_m +- lever_arm_sigma_m)
   double lever_arm_sigma_m = 0.5;         // per-axis prior sigma of the estimated lever arm, m
   double time_offset_s = 0.0;             // IMU-to-GNSS time offset t_d: IMU stamp minus GNSS time of the same instant, s (|t_d| <= 1)

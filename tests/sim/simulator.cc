@@ -130,6 +130,7 @@ SimData simulate(const SimOptions& o) {
   d.trajectory = std::make_shared<const Trajectory>(to);
   const Trajectory& traj = *d.trajectory;
   const Eigen::Vector3d w_ie_w = o.earth_rate ? earthRateEnu(o.origin_lat_deg) : Eigen::Vector3d::Zero();
+  const EarthModel earth = o.wgs84_gravity ? EarthModel::wgs84(d.frame) : EarthModel::flat(d.g_w);
   const TimeNs t0_ns = d.startNs();
 
   // --- IMU ---
@@ -155,7 +156,7 @@ SimData simulate(const SimOptions& o) {
     }
     // Evaluate at the stamped (integer ns) time so stamp and truth agree exactly.
     const Kinematics kin = traj.at(nsToSeconds(t_ns - t0_ns));
-    const ImuReading ideal = idealImu(kin, d.g_w, w_ie_w);
+    const ImuReading ideal = idealImu(kin, earth.gravityAt(kin.p_w_b), w_ie_w);
     ImuSample s;
     s.t_ns = t_ns;
     s.f_b = ideal.f_b;

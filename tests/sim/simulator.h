@@ -14,7 +14,9 @@
 //    v_ant = v_w + R_w_b (w_b × l_b_ant), in ENU with white σ.
 //  * Truth (IMU position/attitude/velocity/biases) at every IMU sample.
 // The world w is the ENU tangent plane at the origin with constant gravity
-// g_w = (0, 0, −normalGravity(origin)), the estimator's model.
+// g_w = (0, 0, −normalGravity(origin)), the estimator's MEMS model; with
+// earth_rate and wgs84_gravity it is the Earth-fixed frame of estimator/earth_model.h
+// (Earth rate in the gyro, Coriolis in the accelerometer, normal gravity at the point).
 // Deterministic for a seed: independent mt19937_64 streams for timing, IMU
 // noise and GNSS noise (so e.g. changing outages does not change IMU noise),
 // normals by Box-Muller on the raw engine output (same on every platform).
@@ -27,6 +29,7 @@
 #include <utility>
 #include <vector>
 
+#include "estimator/earth_model.h"
 #include "estimator/geodesy.h"
 #include "rtfgo/options.h"
 #include "rtfgo/status.h"
@@ -63,6 +66,8 @@ struct SimOptions {
   double turn_radius_m = 30.0;          // circle / figure-eight loop radius, m
   double roll_per_lat_accel = 0.01;     // body roll in turns, rad per m/s^2 lateral accel
   bool earth_rate = false;              // add Earth rate to the gyro and Coriolis to the accel
+  bool wgs84_gravity = false;           // gravity = WGS-84 normal gravity at the true position, not g_w
+                                        // (with earth_rate: the full physics of an Earth-fixed frame)
 
   Status validate() const;
 };

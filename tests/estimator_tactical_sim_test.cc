@@ -1,0 +1,137 @@
+// A tactical-grade IMU in the full physics of an Earth-fixed frame (Earth rate,
+// Coriolis, normal gravity at the point: tests/sim with earth_rate and
+// wgs84_gravity), 60 s GNSS outages every 150 s at 15 m/s. The estimator runs its
+// default options with the IMU's noise, the propagation cap raised over the
+// outages, and the Earth-fixed physics on or off (EstimatorOptions::earth_rotation,
+// estimator/earth_model.h). Issue 18's target is a real-time horizontal RMSE over
+// the outages <= 2 m (full-mechanization EKF peers: 2.5 m), with no outage ending
+// in a reset.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include "rtfgo/estimator.h"
+#include "tests/sim/simulator.h"
+
+namespace rtfgo {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+// Datasheet figures of a tactical IMU (fibre-optic gyro class) in SI: ARW
+// 0.1 deg/sqrt(h), VRW 0.1 m/s/sqrt(h), bias a few deg/h and ~1 mg.
+ImuNoise tacticalNoise() {
+  ImuNoise n;
+  n.gyro_white_radps_sqrthz = 0.1 * kDegToRad / 60.0;  // 0.1 deg/sqrt(h)
+  n.accel_white_mps2_sqrthz = 0.1 / 60.0;              // 0.1 m/s/sqrt(h)
+  n.gyro_bias_rw_radps2_sqrthz = 2e-7;
+  n.accel_bias_rw_mps3_sqrthz = 2e-5;
+  n.gyro_bias_prior_radps = 5.0 * kDegToRad / 3600.0;  // 5 deg/h
+  n.accel_bias_prior_mps2 = 0.02;                      // 2 mg
+  return n;
+}
+
+struct OutageResult {
+  double rmse_h_m = std::numeric_limits<double>::infinity();
+  double max_h_m = 0.0;
+  int resets = 0;
+  int outage_epochs = 0;
+};
+
+// Real-time (current) horizontal error over the outages, on the 1 Hz grid; the
+// first second of each outage is the last fix's own epoch and is left out.
+OutageResult runOutages(const sim::SimData& d, bool earth_rotation) {
+  EstimatorOptions o;  // the defaults, with the dataset's facts and its IMU
+  o.imu = d.options.imu_noise;
+  o.l_b_ant_m = d.options.l_b_ant;
+  o.R_v_b = d.R_v_b;
+  o.earth_rotation = earth_rotation;
+  o.max_propagation_s = 70.0;  // report through the whole outage
+  o.max_solve_time_s = 10.0;   // no wall-clock cap: the result must not depend on the machine
+  OutageResult r;
+  auto est = Estimator::create(o);
+  EXPECT_TRUE(est.ok());
+  if (!est.ok()) return r;
+  const TimeNs t0 = d.imu.front().t_ns;
+  auto inOutage = [&](TimeNs t) {
+    const double s = nsToSeconds(t - t0);
+    for (const auto& w : d.options.outages_s)
+      if (s >= w.first + 1.0 && s < w.second) return true;
+    return false;
+  };
+  double sum_m2 = 0.0;
+  std::size_t g = 0;
+  TimeNs next_grid = t0 + kNsPerS;
+  for (const ImuSample& s : d.imu) {
+    EXPECT_TRUE(est.value()->addImu(s).ok());
+    for (; g < d.gnss.size() && d.gnss[g].t_ns <= s.t_ns; ++g) {
+      auto u = est.value()->addGnss(d.gnss[g]);
+      EXPECT_TRUE(u.ok());
+      if (!u.ok()) continue;
+      for (const UpdateSummary& x : u.value()) r.resets += x.reset ? 1 : 0;
+    }
+    if (s.t_ns < next_grid) continue;
+    next_grid += kNsPerS;
+    if (!inOutage(s.t_ns)) continue;
+    const Estimate e = est.value()->current(s.t_ns);
+    const Eigen::Vector3d p = d.frame.toEnu(e.lat_deg, e.lon_deg, e.h_m);
+    const double err_h = (p - d.truthAt(s.t_ns).p_w_b).head<2>().norm();
+    sum_m2 += err_h * err_h;
+    r.max_h_m = std::max(r.max_h_m, err_h);
+    ++r.outage_epochs;
+  }
+  if (r.outage_epochs > 0) r.rmse_h_m = std::sqrt(sum_m2 / r.outage_epochs);
+  return r;
+}
+
+sim::SimOptions tacticalDrive(sim::Motion motion) {
+  sim::SimOptions so;
+  so.motion = motion;
+  so.speed_mps = 15.0;
+  so.turn_radius_m = 120.0;
+  so.duration_s = 470.0;
+  so.outages_s = {{90.0, 150.0}, {240.0, 300.0}, {390.0, 450.0}};
+  so.imu_noise = tacticalNoise();
+  so.b_a0 = Eigen::Vector3d(0.008, -0.006, 0.01);                  // ~1 mg
+  so.b_g0 = Eigen::Vector3d(3.0, -2.0, 2.5) * kDegToRad / 3600.0;  // a few deg/h
+  so.gnss_sigma_h_m = 0.5;
+  so.gnss_sigma_v_m = 1.0;
+  so.earth_rate = true;
+  so.wgs84_gravity = true;
+  return so;
+}
+
+void expectBridged(sim::Motion motion, double max_rmse_h_m) {
+  sim::SimOptions so = tacticalDrive(motion);
+  for (std::uint64_t seed : {1u, 2u}) {
+    SCOPED_TRACE(seed);
+    so.seed = seed;
+    const sim::SimData d = sim::simulate(so);
+    const OutageResult full = runOutages(d, true);
+    const OutageResult flat = runOutages(d, false);
+    std::printf(
+        "%s seed %d, 3 x 60 s outages: horizontal RMSE %.2f m (max %.2f, %d resets) with the Earth "
+        "model, %.2f m (max %.2f, %d resets) without\n",
+        sim::toString(motion), static_cast<int>(seed), full.rmse_h_m, full.max_h_m, full.resets, flat.rmse_h_m,
+        flat.max_h_m, flat.resets);
+    EXPECT_GT(full.outage_epochs, 150);
+    EXPECT_LT(full.rmse_h_m, max_rmse_h_m);
+    EXPECT_EQ(full.resets, 0);
+    EXPECT_LT(full.rmse_h_m, 0.25 * flat.rmse_h_m);
+  }
+}
+
+// Car-like driving: straights, 90° turns at 2.5 m/s² lateral, hills and stops.
+TEST(EstimatorTactical, UrbanDriveOutagesAreBridgedWithinTwoMetres) { expectBridged(sim::Motion::kUrbanDrive, 2.0); }
+
+// Continuous turning at 1.9 m/s² lateral: a heading error becomes a lateral
+// acceleration error for the whole outage, the hardest case for dead reckoning.
+// The first outage, 90 s after a cold start, comes before the horizontal gyro
+// bias is learnt (its error is then about the bias itself).
+TEST(EstimatorTactical, FigureEightOutagesStayWithinMetres) { expectBridged(sim::Motion::kFigureEight, 4.0); }
+
+}  // namespace
+}  // namespace rtfgo
