@@ -2,10 +2,12 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <vector>
 
 #include "io/csv_util.h"
+#include "io/imu_presets.h"
 
 namespace rtfgo::io {
 
@@ -261,10 +263,28 @@ Result<EstimatorOptions> parseEstimatorOptions(const std::string& json_text, con
   }
   if (!root.is_object()) return Status(StatusCode::kParseError, "config must be a JSON object");
   EstimatorOptions o = base;
+  // The IMU grade first, so that every explicit key overrides it (io/imu_presets.h).
+  if (const auto p = root.find("imu_preset"); p != root.end()) {
+    if (!p->is_string()) return typeError("imu_preset", "a preset name");
+    const Status st = applyImuPreset(p->get<std::string>(), &o);
+    if (!st.ok()) return st;
+  }
+  if (const auto d = root.find("imu_datasheet"); d != root.end()) {
+    if (!d->is_object()) return typeError("imu_datasheet", "an object");
+    std::map<std::string, double> entries;
+    for (auto it = d->begin(); it != d->end(); ++it) {
+      if (!it.key().empty() && it.key()[0] == '_') continue;  // comment
+      if (!it.value().is_number()) return typeError("imu_datasheet." + it.key(), "a positive number");
+      entries[it.key()] = it.value().get<double>();
+    }
+    const Status st = applyImuDatasheet(entries, &o);
+    if (!st.ok()) return st;
+  }
   const std::vector<Binding> bs = bindings(o);
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string& key = it.key();
     if (!key.empty() && key[0] == '_') continue;  // comment
+    if (key == "imu_preset" || key == "imu_datasheet") continue;  // applied above
     if (key == "imu") {
       if (!it.value().is_object()) return typeError("imu", "an object");
       for (auto jt = it.value().begin(); jt != it.value().end(); ++jt) {

@@ -17,8 +17,11 @@
 //    (merged). Top-level sets other than "imu_noise" start from "imu_noise".
 //    Keys: *white_noise_density_<unit>, *bias_random_walk_density_<unit>
 //    (SI units only: radps_per_sqrtHz, mps2_per_sqrtHz, radps2_per_sqrtHz,
-//    mps3_per_sqrtHz), turn_on_bias_sigma.{gyro_radps, accel_mps2}, and the
-//    per-axis *_per_sqrtHz_xyz arrays (white = RMS over the axes).
+//    mps3_per_sqrtHz), turn_on_bias_sigma.{gyro_radps, accel_mps2}, the
+//    per-axis *_per_sqrtHz_xyz arrays (white = RMS over the axes), and
+//    {gyro,accel}_bias_instability_gauss_markov {sigma_radps | sigma_mps2,
+//    tau_s}, folded into the set's bias random walk as sqrt(rw^2 + 2 sigma^2/tau)
+//    (the estimator's bias is a random walk; same drift for t << tau).
 //  * segments: "segments" {name: {start, end}} or {name: {windows: [[s, e]...]}}
 //    (inclusive, GPS s). "whole" is always present (first): from segments,
 //    else time_span, else imu t_first/t_last, else all time (with a warning).

@@ -18,15 +18,31 @@ using json_util::vector3;
 namespace {
 
 struct NoiseFields {
-  bool gyro_white = false, accel_white = false, gyro_rw = false, accel_rw = false, turn_on = false;
-  bool any() const { return gyro_white || accel_white || gyro_rw || accel_rw || turn_on; }
+  bool gyro_white = false, accel_white = false, gyro_rw = false, accel_rw = false, turn_on = false, gm = false;
+  bool any() const { return gyro_white || accel_white || gyro_rw || accel_rw || turn_on || gm; }
 };
+
+// Driving-noise variance density 2 sigma^2 / tau of a first-order Gauss-Markov
+// bias {sigma_<unit>, tau_s}: the estimator's bias is a random walk, and the
+// walk of density sqrt(rw^2 + 2 sigma^2 / tau) drifts as the Gauss-Markov plus
+// random-walk bias does for t << tau. 0 when the entry is not usable.
+double gaussMarkovRwVariance(const json& gm, const char* sigma_key, const std::string& where,
+                             std::vector<std::string>* warn) {
+  double sigma = 0.0, tau_s = 0.0;
+  if (!gm.is_object() || !finiteNumber(member(gm, sigma_key), &sigma) || sigma <= 0.0 ||
+      !finiteNumber(member(gm, "tau_s"), &tau_s) || tau_s <= 0.0) {
+    warn->push_back(where + ": needs positive " + sigma_key + " and tau_s; ignored");
+    return 0.0;
+  }
+  return 2.0 * sigma * sigma / tau_s;
+}
 
 double rmsOf(const Eigen::Vector3d& v) { return std::sqrt(v.squaredNorm() / 3.0); }
 
 // Applies the noise keys of `obj` (non-recursive) onto `n`.
 NoiseFields applyNoiseKeys(const json& obj, const std::string& set, ImuNoise* n, std::vector<std::string>* warn) {
   NoiseFields f;
+  double gyro_gm_var = 0.0, accel_gm_var = 0.0;  // added to the random walk after every key is read
   for (auto it = obj.begin(); it != obj.end(); ++it) {
     const std::string& key = it.key();
     const json& val = it.value();
@@ -69,7 +85,19 @@ NoiseFields applyNoiseKeys(const json& obj, const std::string& set, ImuNoise* n,
       if (has_a) n->accel_bias_prior_mps2 = a;
       if (!has_g || !has_a) warn->push_back(set + ".turn_on_bias_sigma: gyro_radps/accel_mps2 missing or invalid");
       f.turn_on = has_g || has_a;
+    } else if (key == "gyro_bias_instability_gauss_markov") {
+      gyro_gm_var = gaussMarkovRwVariance(val, "sigma_radps", set + "." + key, warn);
+    } else if (key == "accel_bias_instability_gauss_markov") {
+      accel_gm_var = gaussMarkovRwVariance(val, "sigma_mps2", set + "." + key, warn);
     }
+  }
+  if (gyro_gm_var > 0.0) {
+    n->gyro_bias_rw_radps2_sqrthz = std::sqrt(std::pow(n->gyro_bias_rw_radps2_sqrthz, 2) + gyro_gm_var);
+    f.gm = true;
+  }
+  if (accel_gm_var > 0.0) {
+    n->accel_bias_rw_mps3_sqrthz = std::sqrt(std::pow(n->accel_bias_rw_mps3_sqrthz, 2) + accel_gm_var);
+    f.gm = true;
   }
   return f;
 }

@@ -1,8 +1,8 @@
 // A tactical-grade IMU in the full physics of an Earth-fixed frame (Earth rate,
 // Coriolis, normal gravity at the point: tests/sim with earth_rate and
 // wgs84_gravity), 60 s GNSS outages every 150 s at 15 m/s. The estimator runs its
-// default options with the IMU's noise, the propagation cap raised over the
-// outages, and the Earth-fixed physics on or off (EstimatorOptions::earth_rotation,
+// default options with the tactical preset (which bridges 90 s), and the
+// Earth-fixed physics on (the preset's) or off (EstimatorOptions::earth_rotation,
 // estimator/earth_model.h). Issue 18's target is a real-time horizontal RMSE over
 // the outages <= 2 m (full-mechanization EKF peers: 2.5 m), with no outage ending
 // in a reset.
@@ -13,6 +13,7 @@
 #include <limits>
 #include <vector>
 
+#include "io/imu_presets.h"
 #include "rtfgo/estimator.h"
 #include "tests/sim/simulator.h"
 
@@ -21,17 +22,13 @@ namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
 
-// Datasheet figures of a tactical IMU (fibre-optic gyro class) in SI: ARW
-// 0.1 deg/sqrt(h), VRW 0.1 m/s/sqrt(h), bias a few deg/h and ~1 mg.
-ImuNoise tacticalNoise() {
-  ImuNoise n;
-  n.gyro_white_radps_sqrthz = 0.1 * kDegToRad / 60.0;  // 0.1 deg/sqrt(h)
-  n.accel_white_mps2_sqrthz = 0.1 / 60.0;              // 0.1 m/s/sqrt(h)
-  n.gyro_bias_rw_radps2_sqrthz = 2e-7;
-  n.accel_bias_rw_mps3_sqrthz = 2e-5;
-  n.gyro_bias_prior_radps = 5.0 * kDegToRad / 3600.0;  // 5 deg/h
-  n.accel_bias_prior_mps2 = 0.02;                      // 2 mg
-  return n;
+// The tactical preset (config/imu-presets/tactical.json): the simulator draws
+// its IMU from the preset's own noise figures, and the estimator runs with it.
+EstimatorOptions tacticalPreset() {
+  EstimatorOptions o;
+  const Status st = io::applyImuPreset("tactical", &o);
+  EXPECT_TRUE(st.ok()) << st.toString();
+  return o;
 }
 
 struct OutageResult {
@@ -44,13 +41,11 @@ struct OutageResult {
 // Real-time (current) horizontal error over the outages, on the 1 Hz grid; the
 // first second of each outage is the last fix's own epoch and is left out.
 OutageResult runOutages(const sim::SimData& d, bool earth_rotation) {
-  EstimatorOptions o;  // the defaults, with the dataset's facts and its IMU
-  o.imu = d.options.imu_noise;
+  EstimatorOptions o = tacticalPreset();  // the defaults and the preset, with the dataset's facts
   o.l_b_ant_m = d.options.l_b_ant;
   o.R_v_b = d.R_v_b;
   o.earth_rotation = earth_rotation;
-  o.max_propagation_s = 70.0;  // report through the whole outage
-  o.max_solve_time_s = 10.0;   // no wall-clock cap: the result must not depend on the machine
+  o.max_solve_time_s = 10.0;  // no wall-clock cap: the result must not depend on the machine
   OutageResult r;
   auto est = Estimator::create(o);
   EXPECT_TRUE(est.ok());
@@ -94,7 +89,7 @@ sim::SimOptions tacticalDrive(sim::Motion motion) {
   so.turn_radius_m = 120.0;
   so.duration_s = 470.0;
   so.outages_s = {{90.0, 150.0}, {240.0, 300.0}, {390.0, 450.0}};
-  so.imu_noise = tacticalNoise();
+  so.imu_noise = tacticalPreset().imu;
   so.b_a0 = Eigen::Vector3d(0.008, -0.006, 0.01);                  // ~1 mg
   so.b_g0 = Eigen::Vector3d(3.0, -2.0, 2.5) * kDegToRad / 3600.0;  // a few deg/h
   so.gnss_sigma_h_m = 0.5;

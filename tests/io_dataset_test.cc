@@ -140,6 +140,28 @@ TEST(DatasetJson, NoiseSetsMergeAndSegments) {
   EXPECT_EQ(applyDatasetToOptions(r.value(), "missing", &o).code(), StatusCode::kNotFound);
 }
 
+// A Gauss-Markov bias instability joins the set's random walk as
+// sqrt(rw^2 + 2 sigma^2 / tau), whatever the key order; a broken entry warns.
+TEST(DatasetJson, GaussMarkovBiasInstabilityFoldsIntoTheRandomWalk) {
+  const char* text = R"({
+    "imu_noise": {
+      "gyro_bias_instability_gauss_markov": {"sigma_radps": 5e-5, "tau_s": 300.0},
+      "gyro_white_noise_density_radps_per_sqrtHz": 1e-3,
+      "accel_white_noise_density_mps2_per_sqrtHz": 2e-3,
+      "gyro_bias_random_walk_density_radps2_per_sqrtHz": 3e-6,
+      "accel_bias_random_walk_density_mps3_per_sqrtHz": 4e-5,
+      "accel_bias_instability_gauss_markov": {"sigma_mps2": 4e-4},
+      "turn_on_bias_sigma": {"gyro_radps": 0.01, "accel_mps2": 0.05}
+    }
+  })";
+  auto r = parseDatasetJson(text, "gm");
+  ASSERT_TRUE(r.ok()) << r.status().toString();
+  const ImuNoise& n = r->imu_noise.at("imu_noise");
+  EXPECT_NEAR(n.gyro_bias_rw_radps2_sqrthz, std::sqrt(3e-6 * 3e-6 + 2.0 * 5e-5 * 5e-5 / 300.0), 1e-15);
+  EXPECT_EQ(n.accel_bias_rw_mps3_sqrthz, 4e-5);  // no tau_s: ignored, with a warning
+  EXPECT_TRUE(hasWarning(r.value(), "accel_bias_instability_gauss_markov"));
+}
+
 TEST(DatasetJson, SharedDataSets) {
   const std::string root = test::sharedDataDir();
   auto drive = readDatasetJson(root + "/drive-0708");
@@ -178,6 +200,10 @@ TEST(DatasetJson, SharedDataSets) {
     EXPECT_EQ(urban->imu_noise.at("imu_noise_published").accel_bias_prior_mps2, 0.05);  // merged turn-on bias
     EXPECT_NEAR(urban->imu_noise.at("random_walk_equivalent_for_filters").accel_bias_rw_mps3_sqrthz,
                 3.411629347629645e-05, 1e-18);
+    // The generating model's Gauss-Markov bias folded into its random walk gives
+    // the equivalent the dataset itself states for filters.
+    EXPECT_NEAR(urban->imu_noise.at("imu_noise").gyro_bias_rw_radps2_sqrthz, 9.95628857596654e-06, 1e-15);
+    EXPECT_NEAR(urban->imu_noise.at("imu_noise").accel_bias_rw_mps3_sqrthz, 3.411629347629645e-05, 1e-15);
     const Eigen::Vector3d fwd_imu = urban->R_v_b.transpose() * Eigen::Vector3d::UnitX();
     EXPECT_TRUE(fwd_imu.isApprox(Eigen::Vector3d::UnitY()));  // IMU y = forward
     for (const char* s : {"whole", "paper", "loop1", "loop2"}) EXPECT_NE(urban->segment(s), nullptr) << s;

@@ -12,3 +12,7 @@ add_subdirectory(plot)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/experiments/CMakeLists.txt)
   add_subdirectory(experiments)
 endif()
+
+# Allan deviation of a static IMU log -> the "imu_datasheet" noise figures.
+add_executable(rtfgo-allan allan/main.cc)
+target_link_libraries(rtfgo-allan PRIVATE rtfgo::eval rtfgo::io nlohmann_json::nlohmann_json rtfgo_warnings)

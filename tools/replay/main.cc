@@ -32,6 +32,8 @@ truth.csv, dataset.json) and, with truth present, prints per segment: availabili
   --output-point NAME    truth_point (default) | gnss_antenna | imu
   --antenna-point NAME   where the GNSS antenna is: gnss_antenna (default: dataset.json's lever
                          arm) | truth_point | imu, for a lever arm the data do not confirm
+  --imu-preset NAME      IMU grade preset over the config: consumer | industrial | tactical | navigation
+                         (config/imu-presets/; the explicit flags below still override it)
   --noise-set NAME       IMU noise: 'config' (default) or a dataset.json set, e.g. imu_noise_published
   --out FILE.pos         write the scored trajectory as RTKLIB .pos
   --csv FILE.csv         write it as CSV with covariance, status and latency
@@ -129,6 +131,8 @@ int main(int argc, char** argv) {
       cfg.output_point = need("--output-point");
     } else if (a == "--antenna-point") {
       cfg.antenna_point = need("--antenna-point");
+    } else if (a == "--imu-preset") {
+      cfg.imu_preset = need("--imu-preset");
     } else if (a == "--noise-set") {
       cfg.noise_set = need("--noise-set");
     } else if (a == "--out") {

@@ -7,8 +7,9 @@
 #include <cmath>
 
 #include "io/config_json.h"
-#include "io/imu_csv.h"
 #include "io/gnss_file.h"
+#include "io/imu_csv.h"
+#include "io/imu_presets.h"
 #include "io/truth_csv.h"
 
 namespace rtfgo::replay {
@@ -38,6 +39,10 @@ Result<EstimatorOptions> buildOptions(const ReplayConfig& c, const io::DatasetIn
     Result<EstimatorOptions> over = io::parseEstimatorOptions(c.config_overrides_json, o);
     if (!over.ok()) return over.status();
     o = over.value();
+  }
+  if (!c.imu_preset.empty()) {
+    const Status st = io::applyImuPreset(c.imu_preset, &o);
+    if (!st.ok()) return st;
   }
   // Dataset facts: lever arms, IMU frame, and (on request) its noise figures.
   const std::optional<Eigen::Vector3d> l_ant = namedPoint(c.antenna_point, info);

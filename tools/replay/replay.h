@@ -27,6 +27,7 @@ struct ReplayConfig {
   std::string output_point = "truth_point";// "truth_point", "imu", "gnss_antenna"
   std::string antenna_point = "gnss_antenna"; // where the GNSS antenna is taken to be: dataset.json's
                                            // "gnss_antenna" lever arm, or "truth_point" / "imu" when it is doubted
+  std::string imu_preset;                  // "" or an IMU grade preset (io/imu_presets.h), after the config
   std::string noise_set = "config";        // "config" or a dataset.json noise set name
 };
 

@@ -48,6 +48,8 @@ Data and session:
   --config FILE          estimator JSON config (config/estimator.json format); the
                          session gets it (default: the built-in defaults) plus the
                          dataset's lever arms and IMU frame, whatever the server's own defaults
+  --imu-preset NAME      IMU grade preset over the config: consumer | industrial | tactical |
+                         navigation (config/imu-presets/)
   --tau N                smoothing latency, GNSS epochs (default 2)
   --lag S                marginalization lag, s
   --max-propagation S    IMU-only propagation cap after the last fix, s
@@ -88,10 +90,10 @@ Result<CliOptions> parseArgs(const std::vector<std::string>& args) {
       return true;
     };
     static const char* const kSwitches[] = {"--help", "-h", "--dds", "--keep-session", "--json", "--quiet", "--resume"};
-    static const char* const kValued[] = {"--url",    "--dds-domain", "--token",         "--dataset", "--gnss",
-                                          "--vehicle", "--config",    "--tau",           "--lag",     "--max-propagation",
-                                          "--speed",   "--batch-rate", "--out",          "--smoothed-out", "--plot",
-                                          "--stop-after", "--retry-for"};
+    static const char* const kValued[] = {
+        "--url",          "--dds-domain", "--token",      "--dataset",         "--gnss",  "--vehicle",    "--config",
+        "--imu-preset",   "--tau",        "--lag",        "--max-propagation", "--speed", "--batch-rate", "--out",
+        "--smoothed-out", "--plot",       "--stop-after", "--retry-for"};
     const auto in = [&a](const auto& list) { return std::find(std::begin(list), std::end(list), a) != std::end(list); };
     if (!in(kSwitches) && !in(kValued)) return Status(StatusCode::kInvalidArgument, "unknown argument '" + a + "' (see --help)");
     if (in(kValued) && !take()) return bad(a, "needs a value");
@@ -116,6 +118,8 @@ Result<CliOptions> parseArgs(const std::vector<std::string>& args) {
       c.vehicle_id = v;
     } else if (a == "--config") {
       c.config_path = v;
+    } else if (a == "--imu-preset") {
+      c.imu_preset = v;
     } else if (a == "--tau") {
       if (!parseNumber(v, &x) || x < 0 || x > 1e6 || x != std::floor(x)) return bad(a, "wants a non-negative integer");
       c.tau = static_cast<int>(x);

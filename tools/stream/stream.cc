@@ -9,6 +9,7 @@
 #include "io/dataset.h"
 #include "io/gnss_file.h"
 #include "io/imu_csv.h"
+#include "io/imu_presets.h"
 #include "io/truth_csv.h"
 #include "tools/stream/outputs.h"
 
@@ -26,6 +27,10 @@ Result<EstimatorOptions> sessionOptions(const StreamConfig& c, const io::Dataset
     Result<EstimatorOptions> loaded = io::loadEstimatorOptions(c.config_path);
     if (!loaded.ok()) return loaded.status();
     o = loaded.value();
+  }
+  if (!c.imu_preset.empty()) {
+    const Status st = io::applyImuPreset(c.imu_preset, &o);
+    if (!st.ok()) return st;
   }
   o.l_b_ant_m = info.l_b_ant_m;
   o.R_v_b = info.R_v_b;

@@ -30,6 +30,7 @@ struct StreamConfig {
   std::string dataset_dir;          // imu.csv, gnss*.pos, truth.csv, dataset.json
   std::string gnss_path;            // GNSS file (RTKLIB .pos or NMEA); default <dataset>/gnss.pos
   std::string config_path;          // estimator JSON config sent as the session options ("" = defaults)
+  std::string imu_preset;           // "" or an IMU grade preset applied over it (io/imu_presets.h)
   std::string vehicle_id = "rtfgo-stream";
   std::optional<int> tau = 2;       // smoothing latency override, GNSS epochs
   std::optional<double> lag_s;              // marginalization lag override, s
