@@ -107,6 +107,22 @@ TEST(ServerHttp, SessionLifecycleAndErrors) {
   ASSERT_TRUE(g);
   EXPECT_EQ(g->status, 200);
   EXPECT_EQ(body(g)["options"]["lag_s"], 10.0);
+  // An IMU grade preset in the session options (io/imu_presets.h): the session
+  // reports the resolved figures; an unknown preset is refused naming the known ones.
+  auto t =
+      c.Post("/v1/sessions", R"({"vehicle_id": "fog-1", "options": {"imu_preset": "tactical"}})", "application/json");
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->status, 201) << t->body;
+  auto tg = c.Get("/v1/sessions/fog-1");
+  ASSERT_TRUE(tg);
+  EXPECT_EQ(body(tg)["options"]["earth_rotation"], true);
+  EXPECT_NEAR(body(tg)["options"]["imu"]["gyro_white_radps_sqrthz"].get<double>(), 0.1 * M_PI / 180.0 / 60.0, 1e-12);
+  EXPECT_EQ(c.Delete("/v1/sessions/fog-1")->status, 200);
+  auto unknown =
+      c.Post("/v1/sessions", R"({"vehicle_id": "x", "options": {"imu_preset": "automotive"}})", "application/json");
+  expectError(unknown, 422, "invalid_value", "options");
+  EXPECT_NE(unknown->body.find("known: consumer, industrial, tactical, navigation"), std::string::npos)
+      << unknown->body;
   EXPECT_EQ(body(c.Get("/v1/sessions"))["sessions"].size(), 1u);
   expectError(c.Get("/v1/sessions/nope"), 404, "not_found");
   expectError(c.Get("/v1/sessions/nope/estimate"), 404, "not_found");
