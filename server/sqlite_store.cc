@@ -54,6 +54,16 @@ struct Reset {
   }
 };
 
+// Rolls back a transaction begun and not committed, whatever way the scope is
+// left (an error, an exception); the next BEGIN would fail inside it.
+struct Transaction {
+  sqlite3* db;
+  bool open = true;
+  ~Transaction() {
+    if (open) (void)sqlite3_exec(db, "ROLLBACK;", nullptr, nullptr, nullptr);
+  }
+};
+
 }  // namespace
 
 struct SqliteStore::Statements {
@@ -186,9 +196,13 @@ Result<std::int64_t> SqliteStore::createSession(const std::string& vehicle_id, c
 }
 
 Status SqliteStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
-  PendingAppend me{key, &batch, false, Status::Ok()};
+  // Refused unless a commit says otherwise: a member whose commit never ends
+  // (it threw) is answered with this.
+  PendingAppend me{key, &batch, false,
+                   Status(StatusCode::kInternal, "session store " + path_ + ": append batch: not committed")};
   std::unique_lock<std::mutex> lock(queue_mu_);
   queue_.push_back(&me);
+  if (hooks_.queued) hooks_.queued();
   // Leader / followers: whoever finds no commit running commits everything
   // queued (its own append included); the others wait for that, or lead the next.
   while (!me.done) {
@@ -196,27 +210,58 @@ Status SqliteStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
       queue_cv_.wait(lock);
       continue;
     }
-    committing_ = true;
-    std::vector<PendingAppend*> group;
-    group.swap(queue_);
-    lock.unlock();
-    const Status s = commitGroup(group);
-    lock.lock();
-    for (PendingAppend* p : group) {
-      p->status = s;
-      p->done = true;
-    }
-    committing_ = false;
-    queue_cv_.notify_all();
+    leadGroup(lock);
   }
   return me.status;
 }
 
-Status SqliteStore::commitGroup(const std::vector<PendingAppend*>& group) {
+void SqliteStore::leadGroup(std::unique_lock<std::mutex>& lock) {
+  committing_ = true;
+  std::vector<PendingAppend*> group;
+  group.swap(queue_);
+  // However the commit ends, an exception included: every member is answered
+  // and woken, and the next leader may start (else every later append waits
+  // for a commit that never finishes).
+  struct Release {
+    SqliteStore& store;
+    const std::vector<PendingAppend*>& group;
+    std::unique_lock<std::mutex>& lock;
+    ~Release() {
+      if (!lock.owns_lock()) lock.lock();
+      for (PendingAppend* p : group) p->done = true;
+      store.committing_ = false;
+      store.queue_cv_.notify_all();
+    }
+  } release{*this, group, lock};
+  lock.unlock();
+  try {
+    commitGroup(group);
+  } catch (const std::exception& e) {
+    failGroup(group, e.what());
+  } catch (...) {
+    failGroup(group, "unknown exception");
+  }
+}
+
+void SqliteStore::failGroup(const std::vector<PendingAppend*>& group, const char* what) noexcept {
+  try {
+    const Status s(StatusCode::kInternal, "session store " + path_ + ": append batch: " + what);
+    for (PendingAppend* p : group) p->status = s;
+  } catch (...) {
+    // Out of memory again: the members keep the "not committed" they started with.
+  }
+}
+
+void SqliteStore::commitGroup(const std::vector<PendingAppend*>& group) {
   std::lock_guard<std::mutex> lock(mu_);
   // All or nothing: on any failure the group is rolled back and every member
   // answered with the error (their batches are refused, not half stored).
-  if (Status s = exec("BEGIN IMMEDIATE;"); !s.ok()) return s;
+  if (Status s = exec("BEGIN IMMEDIATE;"); !s.ok()) {
+    for (PendingAppend* p : group) p->status = s;
+    return;
+  }
+  Transaction tx{db_};
+  if (hooks_.in_commit) hooks_.in_commit(group.size());
   std::size_t bytes = 0;
   for (const PendingAppend* p : group) {
     sqlite3_stmt* s = st_->append;
@@ -227,20 +272,21 @@ Status SqliteStore::commitGroup(const std::vector<PendingAppend*>& group) {
     sqlite3_bind_blob(s, 4, p->batch->payload.data(), static_cast<int>(p->batch->payload.size()), SQLITE_STATIC);
     if (sqlite3_step(s) != SQLITE_DONE) {
       const Status e = error("append batch");
-      (void)exec("ROLLBACK;");
-      return e;
+      for (PendingAppend* m : group) m->status = e;
+      return;
     }
     bytes += p->batch->payload.size();
   }
   // Fsynced before it returns under synchronous=FULL.
   if (Status s = exec("COMMIT;"); !s.ok()) {
-    (void)exec("ROLLBACK;");
-    return s;
+    for (PendingAppend* p : group) p->status = s;
+    return;
   }
+  tx.open = false;
+  for (PendingAppend* p : group) p->status = Status::Ok();
   counters_.batches_written += group.size();
   counters_.bytes_written += bytes;
   ++counters_.commits;
-  return Status::Ok();
 }
 
 Status SqliteStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {
@@ -309,6 +355,11 @@ Result<std::size_t> SqliteStore::pruneEndedBefore(std::int64_t cutoff_utc_ns) {
   if (sqlite3_step(s) != SQLITE_DONE) return error("prune");
   ++counters_.commits;
   return static_cast<std::size_t>(sqlite3_changes(db_));
+}
+
+void SqliteStore::limitValueBytesForTest(int bytes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sqlite3_limit(db_, SQLITE_LIMIT_LENGTH, bytes);
 }
 
 SessionStore::Counters SqliteStore::counters() const {

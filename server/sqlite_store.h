@@ -20,6 +20,7 @@
 
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -65,16 +66,30 @@ class SqliteStore final : public SessionStore {
   const std::string& path() const { return path_; }
 
  private:
+  // Test seam (tests/server_store_test.cc): holds a group commit open, makes it
+  // fail, or narrows what a statement can bind; unset in the server.
+  friend class SqliteStoreTestPeer;
+  struct TestHooks {
+    std::function<void()> queued;                        // an append joined the queue (queue_mu_ held)
+    std::function<void(std::size_t members)> in_commit;  // a group's transaction has begun (mu_ held)
+  };
+  void limitValueBytesForTest(int bytes);
+
   struct Statements;
   struct PendingAppend {
     std::int64_t key;
     const StoredBatch* batch;
     bool done = false;
-    Status status;
+    Status status;  // its outcome, set by the commit of its group
   };
   SqliteStore(std::string path, sqlite3* db);
-  // One transaction for the group; every member gets its outcome.
-  Status commitGroup(const std::vector<PendingAppend*>& group);
+  // Takes the queue as one group and commits it (queue_mu_ held on entry and
+  // on return, released meanwhile); never throws.
+  void leadGroup(std::unique_lock<std::mutex>& lock);
+  // One transaction for the group; every member gets its outcome. May throw
+  // (out of memory): leadGroup answers the group then.
+  void commitGroup(const std::vector<PendingAppend*>& group);
+  void failGroup(const std::vector<PendingAppend*>& group, const char* what) noexcept;
   Status init(const SqliteStoreOptions& options);
   Status error(const std::string& what) const;  // the connection's last error, naming the file
   Status exec(const char* sql);
@@ -90,6 +105,7 @@ class SqliteStore final : public SessionStore {
   std::condition_variable queue_cv_;
   std::vector<PendingAppend*> queue_;
   bool committing_ = false;
+  TestHooks hooks_;
 };
 
 }  // namespace rtfgo::server

@@ -9,20 +9,76 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
 #include <cstdlib>
-#include <thread>
 #include <fstream>
+#include <functional>
 #include <limits>
+#include <mutex>
+#include <new>
 #include <string>
+#include <thread>
 
 #include "io/config_json.h"
 #include "server/batch_codec.h"
+#include "server/log.h"
 #include "server/service.h"
 #include "server/sqlite_store.h"
 #include "server/test_support.h"
 
 namespace rtfgo::server {
+
+// The store's test seam (server/sqlite_store.h, private).
+class SqliteStoreTestPeer {
+ public:
+  static void onQueued(SqliteStore& s, std::function<void()> f) { s.hooks_.queued = std::move(f); }
+  static void inCommit(SqliteStore& s, std::function<void(std::size_t)> f) { s.hooks_.in_commit = std::move(f); }
+  static bool committing(SqliteStore& s) {
+    std::lock_guard<std::mutex> lock(s.queue_mu_);
+    return s.committing_;
+  }
+  static void limitValueBytes(SqliteStore& s, int bytes) { s.limitValueBytesForTest(bytes); }
+};
+
 namespace {
+
+// Counts events, and holds whoever waits until opened: the threads of a test
+// meet at known points instead of sleeping.
+class Gate {
+ public:
+  void arrive() {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++count_;
+    cv_.notify_all();
+  }
+  void waitFor(int n) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return count_ >= n; });
+  }
+  // A bound for a test that fails by hanging, not a synchronization: false if
+  // fewer than n arrived within limit_s.
+  bool waitFor(int n, double limit_s) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, std::chrono::duration<double>(limit_s), [&] { return count_ >= n; });
+  }
+  void open() {
+    std::lock_guard<std::mutex> lock(mu_);
+    open_ = true;
+    cv_.notify_all();
+  }
+  void waitOpen() {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return open_; });
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  int count_ = 0;
+  bool open_ = false;
+};
 
 // A fresh directory per test under the test temp dir, removed afterwards.
 class TempDir {
@@ -197,6 +253,72 @@ TEST(SqliteStore, ClearErrors) {
   EXPECT_FALSE(parseSqliteSync("FULLER").ok());
 }
 
+// A group commit that throws (out of memory in SQLite's or our code) answers
+// every member of its group with an error instead of leaving them waiting,
+// rolls its transaction back, and lets the next append commit.
+TEST(SqliteStore, ACommitThatThrowsAnswersItsGroupAndFreesTheNext) {
+  TempDir dir("throw");
+  ASSERT_FALSE(dir.path().empty());
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+  ASSERT_TRUE(s.ok()) << s.status().toString();
+  // Leaked if the test fails by hanging: a thread still waiting inside it must not outlive it.
+  SqliteStore* st = s.value().get();
+  const std::int64_t k = st->createSession("a", "{}", 1).value();
+  Gate queued, held, release, returned;
+  int transactions = 0;
+  SqliteStoreTestPeer::onQueued(*st, [&] { queued.arrive(); });
+  SqliteStoreTestPeer::inCommit(*st, [&](std::size_t) {
+    const int n = transactions++;
+    if (n == 0) {
+      held.arrive();
+      release.waitOpen();
+    } else if (n == 1) {
+      throw std::bad_alloc();
+    }
+  });
+  Status s1, s2, s3;
+  bool threw = false;
+  auto append = [&](std::uint64_t seq, Status* out) {
+    try {
+      *out = st->appendBatch(k, {seq, static_cast<std::int64_t>(seq), "x"});
+    } catch (...) {
+      threw = true;  // an exception out of the store is a failure too
+      *out = Status(StatusCode::kInternal, "threw");
+    }
+    returned.arrive();
+  };
+  std::thread t1(append, 1, &s1);
+  held.waitFor(1);
+  std::thread t2(append, 2, &s2);
+  std::thread t3(append, 3, &s3);
+  queued.waitFor(3);
+  release.open();  // 1 commits; then 2 and 3 form a group whose commit throws
+  if (!returned.waitFor(3, 60.0)) {
+    ADD_FAILURE() << "an append of the group whose commit threw never returned";
+    t1.detach();
+    t2.detach();
+    t3.detach();
+    (void)s.value().release();
+    return;
+  }
+  t1.join();
+  t2.join();
+  t3.join();
+  EXPECT_FALSE(threw);
+  EXPECT_TRUE(s1.ok()) << s1.toString();
+  EXPECT_FALSE(s2.ok());
+  EXPECT_FALSE(s3.ok());
+  EXPECT_FALSE(SqliteStoreTestPeer::committing(*st));
+  const Status s4 = st->appendBatch(k, {4, 4, "x"});  // the store still works
+  EXPECT_TRUE(s4.ok()) << s4.toString();
+  Result<std::vector<StoredSession>> all = st->loadAll();
+  ASSERT_TRUE(all.ok()) << all.status().toString();
+  ASSERT_EQ(all->size(), 1u);
+  ASSERT_EQ(all.value()[0].batches.size(), 2u);  // 2 and 3 rolled back
+  EXPECT_EQ(all.value()[0].batches[0].seq, 1u);
+  EXPECT_EQ(all.value()[0].batches[1].seq, 4u);
+}
+
 // --- recovery through the service ---
 
 struct Run {
@@ -212,13 +334,13 @@ ServerConfig recoveryConfig() {
   return c;
 }
 
-std::unique_ptr<Service> openService(const std::string& dir, const ServerConfig& c) {
+std::unique_ptr<Service> openService(const std::string& dir, const ServerConfig& c, Logger* logger = nullptr) {
   Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir, {SqliteStoreOptions::Sync::kNormal, 2.0});
   if (!s.ok()) {
     ADD_FAILURE() << s.status().toString();
     return nullptr;
   }
-  auto svc = std::make_unique<Service>(c, nullptr, std::move(s.value()));
+  auto svc = std::make_unique<Service>(c, logger, std::move(s.value()));
   const Status r = svc->recover();
   EXPECT_TRUE(r.ok()) << r.toString();
   return svc;
