@@ -254,39 +254,63 @@ void SqliteStore::failGroup(const std::vector<PendingAppend*>& group, const char
 
 void SqliteStore::commitGroup(const std::vector<PendingAppend*>& group) {
   std::lock_guard<std::mutex> lock(mu_);
-  // All or nothing: on any failure the group is rolled back and every member
-  // answered with the error (their batches are refused, not half stored).
-  if (Status s = exec("BEGIN IMMEDIATE;"); !s.ok()) {
-    for (PendingAppend* p : group) p->status = s;
-    return;
-  }
-  Transaction tx{db_};
-  if (hooks_.in_commit) hooks_.in_commit(group.size());
-  std::size_t bytes = 0;
-  for (const PendingAppend* p : group) {
-    sqlite3_stmt* s = st_->append;
-    Reset reset{s};
-    sqlite3_bind_int64(s, 1, p->key);
-    sqlite3_bind_int64(s, 2, toDb(p->batch->seq));
-    sqlite3_bind_int64(s, 3, p->batch->receive_utc_ns);
-    sqlite3_bind_blob(s, 4, p->batch->payload.data(), static_cast<int>(p->batch->payload.size()), SQLITE_STATIC);
-    if (sqlite3_step(s) != SQLITE_DONE) {
-      const Status e = error("append batch");
-      for (PendingAppend* m : group) m->status = e;
+  // Each member is one INSERT: one the database refuses (a session key that
+  // does not exist, say) has only its own statement undone and is refused
+  // alone; the others commit. An error that ends the whole transaction (I/O,
+  // disk full: SQLite rolls it back) refuses the member that met it and the
+  // rest are tried again in a new transaction - bounded, as the group shrinks
+  // by one each time.
+  std::vector<PendingAppend*> members = group;
+  for (;;) {
+    if (Status s = exec("BEGIN IMMEDIATE;"); !s.ok()) {
+      for (PendingAppend* p : members) p->status = s;
       return;
     }
-    bytes += p->batch->payload.size();
-  }
-  // Fsynced before it returns under synchronous=FULL.
-  if (Status s = exec("COMMIT;"); !s.ok()) {
-    for (PendingAppend* p : group) p->status = s;
+    Transaction tx{db_};
+    if (hooks_.in_commit) hooks_.in_commit(members.size());
+    std::size_t bytes = 0;
+    bool transaction_lost = false;
+    for (auto it = members.begin(); it != members.end();) {
+      Status s = insertBatch(**it);
+      if (s.ok()) {
+        bytes += (*it)->batch->payload.size();
+        ++it;
+        continue;
+      }
+      (*it)->status = std::move(s);
+      it = members.erase(it);
+      if (sqlite3_get_autocommit(db_) != 0) {
+        transaction_lost = true;
+        break;
+      }
+    }
+    if (transaction_lost) {
+      tx.open = false;
+      continue;
+    }
+    // Fsynced before it returns under synchronous=FULL.
+    if (Status s = exec("COMMIT;"); !s.ok()) {
+      for (PendingAppend* p : members) p->status = s;
+      return;
+    }
+    tx.open = false;
+    for (PendingAppend* p : members) p->status = Status::Ok();
+    counters_.batches_written += members.size();
+    counters_.bytes_written += bytes;
+    ++counters_.commits;
     return;
   }
-  tx.open = false;
-  for (PendingAppend* p : group) p->status = Status::Ok();
-  counters_.batches_written += group.size();
-  counters_.bytes_written += bytes;
-  ++counters_.commits;
+}
+
+Status SqliteStore::insertBatch(const PendingAppend& p) {
+  sqlite3_stmt* s = st_->append;
+  Reset reset{s};
+  sqlite3_bind_int64(s, 1, p.key);
+  sqlite3_bind_int64(s, 2, toDb(p.batch->seq));
+  sqlite3_bind_int64(s, 3, p.batch->receive_utc_ns);
+  sqlite3_bind_blob(s, 4, p.batch->payload.data(), static_cast<int>(p.batch->payload.size()), SQLITE_STATIC);
+  if (sqlite3_step(s) != SQLITE_DONE) return error("append batch");
+  return Status::Ok();
 }
 
 Status SqliteStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {

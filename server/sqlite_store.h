@@ -4,7 +4,8 @@
 // commit is under way wait and go into the next transaction together, so one
 // fsync serves every worker that was waiting: with one fsync per batch the
 // disk's fsync latency alone would bound the batches per second of the whole
-// server (docs/server.md, Durability, has the figures).
+// server (docs/server.md, Durability, has the figures). Each member succeeds
+// or fails on its own: one the database refuses does not fail the others.
 //
 // Fsync policy (`synchronous`):
 //  * kFull (default): every commit is fsynced before it returns - an
@@ -90,6 +91,7 @@ class SqliteStore final : public SessionStore {
   // (out of memory): leadGroup answers the group then.
   void commitGroup(const std::vector<PendingAppend*>& group);
   void failGroup(const std::vector<PendingAppend*>& group, const char* what) noexcept;
+  Status insertBatch(const PendingAppend& p);  // one member's INSERT (mu_ held, in a transaction)
   Status init(const SqliteStoreOptions& options);
   Status error(const std::string& what) const;  // the connection's last error, naming the file
   Status exec(const char* sql);

@@ -253,6 +253,50 @@ TEST(SqliteStore, ClearErrors) {
   EXPECT_FALSE(parseSqliteSync("FULLER").ok());
 }
 
+// One member of a group commit that the database refuses (here a batch for a
+// session key that does not exist: a foreign key violation) is refused alone;
+// the other vehicles' batches in the same transaction are stored and acked.
+TEST(SqliteStore, ABadMemberOfAGroupCommitFailsAlone) {
+  TempDir dir("badmember");
+  ASSERT_FALSE(dir.path().empty());
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+  ASSERT_TRUE(s.ok()) << s.status().toString();
+  SqliteStore& st = *s.value();
+  const std::int64_t a = st.createSession("a", "{}", 1).value();
+  const std::int64_t b = st.createSession("b", "{}", 2).value();
+  Gate queued, held, release;
+  int transactions = 0;  // written under the store's connection mutex only
+  SqliteStoreTestPeer::onQueued(st, [&] { queued.arrive(); });
+  SqliteStoreTestPeer::inCommit(st, [&](std::size_t) {
+    if (transactions++ == 0) {
+      held.arrive();
+      release.waitOpen();
+    }
+  });
+  Status sa, sbad, sb;
+  std::thread ta([&] { sa = st.appendBatch(a, {1, 10, "a"}); });
+  held.waitFor(1);  // a's transaction is open: the next two wait and form one group
+  std::thread tbad([&] { sbad = st.appendBatch(b + 1000, {1, 20, "bad"}); });
+  std::thread tb([&] { sb = st.appendBatch(b, {1, 30, "b"}); });
+  queued.waitFor(3);
+  release.open();
+  ta.join();
+  tbad.join();
+  tb.join();
+  EXPECT_TRUE(sa.ok()) << sa.toString();
+  EXPECT_FALSE(sbad.ok());
+  EXPECT_NE(sbad.message().find("FOREIGN KEY"), std::string::npos) << sbad.toString();
+  EXPECT_TRUE(sb.ok()) << sb.toString();  // innocent: stored
+  EXPECT_EQ(transactions, 2);             // bad and b did share a transaction
+  Result<std::vector<StoredSession>> all = st.loadAll();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 2u);
+  EXPECT_EQ(all.value()[0].batches.size(), 1u);
+  ASSERT_EQ(all.value()[1].batches.size(), 1u);
+  EXPECT_EQ(all.value()[1].batches[0].payload, "b");
+  EXPECT_EQ(st.counters().batches_written, 2u);
+}
+
 // A group commit that throws (out of memory in SQLite's or our code) answers
 // every member of its group with an error instead of leaving them waiting,
 // rolls its transaction back, and lets the next append commit.
