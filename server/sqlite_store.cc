@@ -104,6 +104,15 @@ Status SqliteStore::error(const std::string& what) const {
   return Status(StatusCode::kIoError, "session store " + path_ + ": " + what + ": " + sqlite3_errmsg(db_));
 }
 
+Status SqliteStore::bindError(int rc, const char* statement, const char* parameter) const {
+  if (rc == SQLITE_OK) return Status::Ok();
+  // Too big is the value's fault (beyond SQLite's length limit); anything else
+  // (a misuse, out of memory) is ours.
+  const StatusCode code = rc == SQLITE_TOOBIG ? StatusCode::kInvalidArgument : StatusCode::kInternal;
+  return Status(code,
+                "session store " + path_ + ": " + statement + ": cannot bind " + parameter + ": " + sqlite3_errstr(rc));
+}
+
 Status SqliteStore::exec(const char* sql) {
   char* msg = nullptr;
   if (sqlite3_exec(db_, sql, nullptr, nullptr, &msg) == SQLITE_OK) return Status::Ok();
@@ -187,10 +196,19 @@ Result<std::int64_t> SqliteStore::createSession(const std::string& vehicle_id, c
   std::lock_guard<std::mutex> lock(mu_);
   sqlite3_stmt* s = st_->create;
   Reset reset{s};
-  sqlite3_bind_text(s, 1, vehicle_id.data(), static_cast<int>(vehicle_id.size()), SQLITE_STATIC);
-  sqlite3_bind_text(s, 2, spec_json.data(), static_cast<int>(spec_json.size()), SQLITE_STATIC);
-  sqlite3_bind_int64(s, 3, created_utc_ns);
-  if (sqlite3_step(s) != SQLITE_DONE) return error("create session");
+  const char* what = "create session";
+  if (Status b = bindError(sqlite3_bind_text64(s, 1, vehicle_id.data(), vehicle_id.size(), SQLITE_STATIC, SQLITE_UTF8),
+                           what, "vehicle_id");
+      !b.ok()) {
+    return b;
+  }
+  if (Status b = bindError(sqlite3_bind_text64(s, 2, spec_json.data(), spec_json.size(), SQLITE_STATIC, SQLITE_UTF8),
+                           what, "spec_json");
+      !b.ok()) {
+    return b;
+  }
+  if (Status b = bindError(sqlite3_bind_int64(s, 3, created_utc_ns), what, "created_utc_ns"); !b.ok()) return b;
+  if (sqlite3_step(s) != SQLITE_DONE) return error(what);
   ++counters_.commits;
   return static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
 }
@@ -305,11 +323,18 @@ void SqliteStore::commitGroup(const std::vector<PendingAppend*>& group) {
 Status SqliteStore::insertBatch(const PendingAppend& p) {
   sqlite3_stmt* s = st_->append;
   Reset reset{s};
-  sqlite3_bind_int64(s, 1, p.key);
-  sqlite3_bind_int64(s, 2, toDb(p.batch->seq));
-  sqlite3_bind_int64(s, 3, p.batch->receive_utc_ns);
-  sqlite3_bind_blob(s, 4, p.batch->payload.data(), static_cast<int>(p.batch->payload.size()), SQLITE_STATIC);
-  if (sqlite3_step(s) != SQLITE_DONE) return error("append batch");
+  const char* what = "append batch";
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, p.key), what, "session_key"); !b.ok()) return b;
+  if (Status b = bindError(sqlite3_bind_int64(s, 2, toDb(p.batch->seq)), what, "seq"); !b.ok()) return b;
+  if (Status b = bindError(sqlite3_bind_int64(s, 3, p.batch->receive_utc_ns), what, "receive_utc_ns"); !b.ok()) {
+    return b;
+  }
+  const std::string& payload = p.batch->payload;
+  if (Status b = bindError(sqlite3_bind_blob64(s, 4, payload.data(), payload.size(), SQLITE_STATIC), what, "payload");
+      !b.ok()) {
+    return b;
+  }
+  if (sqlite3_step(s) != SQLITE_DONE) return error(what);
   return Status::Ok();
 }
 
@@ -317,9 +342,10 @@ Status SqliteStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {
   std::lock_guard<std::mutex> lock(mu_);
   sqlite3_stmt* s = st_->end;
   Reset reset{s};
-  sqlite3_bind_int64(s, 1, key);
-  sqlite3_bind_int64(s, 2, ended_utc_ns);
-  if (sqlite3_step(s) != SQLITE_DONE) return error("mark session ended");
+  const char* what = "mark session ended";
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, key), what, "key"); !b.ok()) return b;
+  if (Status b = bindError(sqlite3_bind_int64(s, 2, ended_utc_ns), what, "ended_utc_ns"); !b.ok()) return b;
+  if (sqlite3_step(s) != SQLITE_DONE) return error(what);
   ++counters_.commits;
   return Status::Ok();
 }
@@ -328,7 +354,7 @@ Status SqliteStore::eraseSession(std::int64_t key) {
   std::lock_guard<std::mutex> lock(mu_);
   sqlite3_stmt* s = st_->erase;
   Reset reset{s};
-  sqlite3_bind_int64(s, 1, key);
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, key), "erase session", "key"); !b.ok()) return b;
   if (sqlite3_step(s) != SQLITE_DONE) return error("erase session");  // batches: ON DELETE CASCADE
   ++counters_.commits;
   return Status::Ok();
@@ -375,7 +401,7 @@ Result<std::size_t> SqliteStore::pruneEndedBefore(std::int64_t cutoff_utc_ns) {
   std::lock_guard<std::mutex> lock(mu_);
   sqlite3_stmt* s = st_->prune;
   Reset reset{s};
-  sqlite3_bind_int64(s, 1, cutoff_utc_ns);
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, cutoff_utc_ns), "prune", "cutoff_utc_ns"); !b.ok()) return b;
   if (sqlite3_step(s) != SQLITE_DONE) return error("prune");
   ++counters_.commits;
   return static_cast<std::size_t>(sqlite3_changes(db_));

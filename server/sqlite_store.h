@@ -95,6 +95,8 @@ class SqliteStore final : public SessionStore {
   Status init(const SqliteStoreOptions& options);
   Status error(const std::string& what) const;  // the connection's last error, naming the file
   Status exec(const char* sql);
+  // Ok for SQLITE_OK, else an error naming the statement and the parameter.
+  Status bindError(int rc, const char* statement, const char* parameter) const;
 
   std::string path_;
   sqlite3* db_ = nullptr;

@@ -363,6 +363,35 @@ TEST(SqliteStore, ACommitThatThrowsAnswersItsGroupAndFreesTheNext) {
   EXPECT_EQ(all.value()[0].batches[1].seq, 4u);
 }
 
+// A value a statement cannot bind (here longer than the connection's length
+// limit) is an error naming the statement and the parameter, not a row
+// written with a NULL in its place or a misleading constraint message.
+TEST(SqliteStore, BindFailuresNameTheStatementAndParameter) {
+  TempDir dir("bind");
+  ASSERT_FALSE(dir.path().empty());
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+  ASSERT_TRUE(s.ok()) << s.status().toString();
+  SqliteStore& st = *s.value();
+  SqliteStoreTestPeer::limitValueBytes(st, 64);
+  Result<std::int64_t> c = st.createSession("v", std::string(100, 'x'), 1);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("create session: cannot bind spec_json"), std::string::npos)
+      << c.status().toString();
+  EXPECT_NE(c.status().message().find("too big"), std::string::npos) << c.status().toString();
+  EXPECT_EQ(c.status().code(), StatusCode::kInvalidArgument);
+  const std::int64_t k = st.createSession("v", "{}", 1).value();
+  const Status a = st.appendBatch(k, {1, 1, std::string(100, 'p')});
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.message().find("append batch: cannot bind payload"), std::string::npos) << a.toString();
+  EXPECT_EQ(a.code(), StatusCode::kInvalidArgument);
+  EXPECT_TRUE(st.appendBatch(k, {2, 2, "small"}).ok());
+  Result<std::vector<StoredSession>> all = st.loadAll();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 1u);
+  ASSERT_EQ(all.value()[0].batches.size(), 1u);
+  EXPECT_EQ(all.value()[0].batches[0].seq, 2u);
+}
+
 // --- recovery through the service ---
 
 struct Run {
