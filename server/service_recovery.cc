@@ -2,7 +2,10 @@
 // the replay of stored sessions at start, and the retention of ended
 // sessions' trajectories. The writes on the hot path (every accepted batch,
 // before its ack) are in service_ingest.cc.
+#include <map>
 #include <nlohmann/json.hpp>
+#include <utility>
+#include <vector>
 
 #include "server/batch_codec.h"
 #include "server/clock.h"
@@ -33,6 +36,28 @@ Result<SessionSpec> Service::parseStoredSpec(const std::string& vehicle_id, cons
   return spec;
 }
 
+namespace {
+
+// Older open rows of a vehicle that has a newer one: row -> the newer row. A
+// vehicle has one open session, but a markEnded or eraseSession that failed
+// leaves its row open, and the vehicle's next session adds another: the
+// newest (rows are in creation order) is the one its data went to last.
+std::map<std::size_t, std::size_t> supersededOpenRows(const std::vector<StoredSession>& rows) {
+  std::map<std::size_t, std::size_t> superseded;
+  std::map<std::string, std::size_t> open_of;  // vehicle -> its newest open row so far
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    if (rows[i].ended_utc_ns) continue;
+    const auto [it, inserted] = open_of.emplace(rows[i].vehicle_id, i);
+    if (!inserted) {
+      superseded[it->second] = i;
+      it->second = i;
+    }
+  }
+  return superseded;
+}
+
+}  // namespace
+
 Status Service::recover() {
   if (!store_) return Status::Ok();
   const std::int64_t start_mono_ns = monoNowNs();
@@ -42,8 +67,22 @@ Status Service::recover() {
   if (!pruned.ok()) return pruned.status();
   Result<std::vector<StoredSession>> all = store_->loadAll();
   if (!all.ok()) return all.status();
+  const std::vector<StoredSession>& rows = all.value();
+  const std::map<std::size_t, std::size_t> superseded = supersededOpenRows(rows);
+  for (const auto& [older, newer] : superseded) {
+    // Ended when the newer one was created: from then on the vehicle's data went there.
+    const std::int64_t ended_utc_ns = rows[newer].created_utc_ns;
+    log(LogLevel::kWarn, "session_superseded", rows[older].vehicle_id,
+        {{"store_key", rows[older].key}, {"by_store_key", rows[newer].key}});
+    if (Status s = store_->markEnded(rows[older].key, ended_utc_ns); !s.ok()) {
+      // The next start resolves the two rows the same way.
+      log(LogLevel::kError, "store_write_failed", rows[older].vehicle_id, {{"message", s.message()}});
+    }
+  }
   std::size_t open = 0, ended = 0, skipped = 0, batches = 0;
-  for (const StoredSession& stored : all.value()) {
+  for (std::size_t row = 0; row < rows.size(); ++row) {
+    if (superseded.count(row) != 0) continue;
+    const StoredSession& stored = rows[row];
     auto skip = [&](const std::string& why) {
       ++skipped;
       log(LogLevel::kError, "session_not_recovered", stored.vehicle_id, {{"store_key", stored.key}, {"message", why}});
@@ -98,6 +137,7 @@ Status Service::recover() {
   log(LogLevel::kInfo, "sessions_recovered", "",
       {{"open", open},
        {"ended", ended},
+       {"superseded", superseded.size()},
        {"skipped", skipped},
        {"batches", batches},
        {"pruned", pruned.value()},

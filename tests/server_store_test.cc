@@ -524,6 +524,73 @@ TEST(ServiceRecovery, RetentionPrunesEndedSessions) {
   EXPECT_TRUE(st.value()->loadAll()->empty());
 }
 
+// The fields of the first log line with this event, written to f.
+nlohmann::json logged(std::FILE* f, const std::string& event) {
+  std::fflush(f);
+  std::rewind(f);
+  char line[4096];
+  while (std::fgets(line, sizeof line, f) != nullptr) {
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_object() && j.value("event", "") == event) return j;
+  }
+  return nlohmann::json();
+}
+
+// Two open rows of one vehicle (a session a crash left open, and a create of
+// the same vehicle that came after it): recovery continues the newest (the
+// one created last), marks the older one ended and says so in the log.
+TEST(ServiceRecovery, TwoOpenRowsOfOneVehicleKeepTheNewest) {
+  TempDir dir("twoopen");
+  ASSERT_FALSE(dir.path().empty());
+  const sim::SimData d = sim::simulate(testing::urbanSim(11, 5.0));
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  ASSERT_GE(batches.size(), 6u);
+  ServerConfig c = recoveryConfig();
+  SessionSpec spec;
+  spec.vehicle_id = "car";
+  spec.options_json = io::estimatorOptionsToJson(testing::matchedOptions(d));
+  {
+    std::unique_ptr<Service> s = openService(dir.path(), c);
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(s->createSession(spec).ok());
+    for (std::size_t i = 0; i < 3; ++i) ASSERT_TRUE(s->ingest("car", batches[i]).ok());
+  }  // shut down: its row stays open
+  {
+    Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path());
+    ASSERT_TRUE(st.ok()) << st.status().toString();
+    Result<std::vector<StoredSession>> rows = st.value()->loadAll();
+    ASSERT_TRUE(rows.ok());
+    ASSERT_EQ(rows->size(), 1u);
+    const StoredSession older = rows.value()[0];
+    Result<std::int64_t> newer = st.value()->createSession("car", older.spec_json, older.created_utc_ns + 1);
+    ASSERT_TRUE(newer.ok());
+    for (std::size_t i = 0; i < 6; ++i) {
+      const StoredBatch stored{batches[i].seq, 1000 + static_cast<std::int64_t>(i), encodeBatch(batches[i])};
+      ASSERT_TRUE(st.value()->appendBatch(newer.value(), stored).ok());
+    }
+  }
+  std::FILE* log_file = std::tmpfile();
+  ASSERT_NE(log_file, nullptr);
+  {
+    Logger logger(LogLevel::kInfo, log_file);
+    std::unique_ptr<Service> s = openService(dir.path(), c, &logger);
+    ASSERT_TRUE(s);
+    Outcome<SessionInfo> info = s->getSession("car");
+    ASSERT_TRUE(info.ok()) << info.error().message;
+    EXPECT_EQ(info->last_seq, batches[5].seq);  // the newer row's
+    const nlohmann::json superseded = logged(log_file, "session_superseded");
+    EXPECT_TRUE(superseded.is_object()) << "recovery does not say it ended the older row";
+  }
+  std::fclose(log_file);
+  Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path());
+  ASSERT_TRUE(st.ok());
+  Result<std::vector<StoredSession>> rows = st.value()->loadAll();
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 2u);
+  EXPECT_TRUE(rows.value()[0].ended_utc_ns.has_value());  // the older: ended
+  EXPECT_FALSE(rows.value()[1].ended_utc_ns.has_value());
+}
+
 // A store whose writes fail on demand (a full disk, a yanked volume).
 class FailingStore final : public SessionStore {
  public:
