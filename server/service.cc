@@ -272,12 +272,16 @@ Outcome<std::vector<EstimateOut>> Service::trajectory(const std::string& vehicle
   ServiceError err;
   std::shared_ptr<Slot> slot = lookup(vehicle_id, false, &err);
   if (!slot) {
-    std::shared_ptr<const Retained> r;
+    std::shared_ptr<Retained> r;
     {
       std::lock_guard<std::mutex> lock(retained_mu_);
       if (const auto it = retained_.find(vehicle_id); it != retained_.end()) r = it->second;
     }
     if (!r) return err;
+    std::lock_guard<std::mutex> lock(r->mu);
+    if (!r->built) {
+      if (std::optional<ServiceError> e = rebuildRetained(vehicle_id, *r)) return *e;
+    }
     std::vector<EstimateOut> out;
     for (const EstimateOut& e : kind == TrajectoryKind::kRealtime ? r->realtime : r->smoothed) {
       if (e.estimate.t_ns >= from_ns && e.estimate.t_ns <= to_ns) out.push_back(e);

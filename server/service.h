@@ -40,10 +40,12 @@ class Service {
   Service(const Service&) = delete;
   Service& operator=(const Service&) = delete;
 
-  // Rebuilds the stored sessions by replaying their batches in arrival order
-  // (open ones resume with their last seq and idempotency cache; ended ones
-  // within retention_s keep their trajectories), prunes the rest. Errors: the
-  // store cannot be read. A session that cannot be rebuilt is logged and skipped.
+  // Rebuilds the stored open sessions by replaying their batches in arrival
+  // order (they resume with their last seq and idempotency cache); ended ones
+  // within retention_s are replayed the first time their trajectory is asked
+  // for, so start-up time does not grow with them; prunes the rest. Errors:
+  // the store cannot be read. A session that cannot be rebuilt is logged and
+  // skipped.
   Status recover();
 
   Outcome<SessionInfo> createSession(const SessionSpec& spec);
@@ -64,7 +66,9 @@ class Service {
   Outcome<IngestAck> ingest(const std::string& vehicle_id, IngestBatch batch);
 
   Outcome<EstimateOut> estimate(const std::string& vehicle_id, std::optional<TimeNs> t_ns);
-  // An open session's, else a deleted / idle-closed one's within retention_s.
+  // An open session's, else a deleted / idle-closed one's within retention_s
+  // (one recovered from the store is replayed on the calling thread by the
+  // first query that asks for it).
   Outcome<std::vector<EstimateOut>> trajectory(const std::string& vehicle_id, TrajectoryKind kind,
                                                TimeNs from_ns, TimeNs to_ns);
 
@@ -105,10 +109,22 @@ class Service {
   // settings (a replay must not depend on the server's defaults at restart).
   static std::string storedSpecJson(const SessionInfo& info);
   static Result<SessionSpec> parseStoredSpec(const std::string& vehicle_id, const std::string& spec_json);
+  // An ended session's trajectories, kept for retention_s.
   struct Retained {
-    std::vector<EstimateOut> realtime, smoothed;
     std::int64_t ended_utc_ns = 0;
+    std::int64_t store_key = 0;  // the stored session they are rebuilt from when first asked for
+    std::mutex mu;               // guards what follows: one rebuild, however many queries wait
+    bool built = false;
+    std::vector<EstimateOut> realtime, smoothed;
   };
+  // Keeps an ended session's trajectories (if retention_s > 0), the newest of a
+  // vehicle; bounded like the open sessions, the oldest ended go first.
+  void keepRetained(const std::string& vehicle_id, std::shared_ptr<Retained> r);
+  // Builds r's trajectories from the store (r.mu held); an error for the query.
+  std::optional<ServiceError> rebuildRetained(const std::string& vehicle_id, Retained& r);
+  // A stored session replayed, batch by batch in arrival order, into a new slot
+  // (not yet shared); adds the batches replayed to *batches.
+  Outcome<std::shared_ptr<Slot>> replayStored(const StoredSession& stored, std::size_t* batches);
   void reaperLoop();
   void log(LogLevel l, const std::string& event, const std::string& vehicle_id,
            std::initializer_list<std::pair<const char*, nlohmann::json>> fields = {});
@@ -125,7 +141,7 @@ class Service {
   std::condition_variable reaper_cv_;
   bool stopping_ = false;
   std::mutex retained_mu_;
-  std::map<std::string, std::shared_ptr<const Retained>> retained_;  // ended sessions by vehicle id
+  std::map<std::string, std::shared_ptr<Retained>> retained_;  // ended sessions by vehicle id
   std::thread reaper_;
 };
 

@@ -58,6 +58,32 @@ std::map<std::size_t, std::size_t> supersededOpenRows(const std::vector<StoredSe
 
 }  // namespace
 
+Outcome<std::shared_ptr<Slot>> Service::replayStored(const StoredSession& stored, std::size_t* batches) {
+  Result<SessionSpec> spec = parseStoredSpec(stored.vehicle_id, stored.spec_json);
+  if (!spec.ok()) return makeError(ErrorKind::kInternal, spec.status().message());
+  EstimatorOptions options;
+  Outcome<std::shared_ptr<Slot>> built = buildSlot(spec.value(), stored.created_utc_ns, &options);
+  if (!built.ok()) return built.error();
+  std::shared_ptr<Slot> slot = built.value();
+  slot->store_key = stored.key;
+  // The original order through the same code: the same smoother, reorder
+  // window, last seq and idempotency cache as before the restart.
+  for (const StoredBatch& sb : stored.batches) {
+    Result<IngestBatch> b = decodeBatch(sb.payload);
+    if (!b.ok()) {
+      return makeError(ErrorKind::kInternal, "batch seq " + std::to_string(sb.seq) + ": " + b.status().message());
+    }
+    b->seq = sb.seq;
+    b->digest = batchDigest(b.value());
+    b->receive_utc_ns = sb.receive_utc_ns;
+    b->receive_mono_ns = monoNowNs();
+    (void)slot->session->ingest(b.value(), b->receive_mono_ns, nullptr);
+    ++*batches;
+  }
+  slot->held_fixes.store(slot->session->heldFixes());
+  return slot;
+}
+
 Status Service::recover() {
   if (!store_) return Status::Ok();
   const std::int64_t start_mono_ns = monoNowNs();
@@ -87,44 +113,21 @@ Status Service::recover() {
       ++skipped;
       log(LogLevel::kError, "session_not_recovered", stored.vehicle_id, {{"store_key", stored.key}, {"message", why}});
     };
-    Result<SessionSpec> spec = parseStoredSpec(stored.vehicle_id, stored.spec_json);
-    if (!spec.ok()) {
-      skip(spec.status().message());
-      continue;
-    }
-    EstimatorOptions options;
-    Outcome<std::shared_ptr<Slot>> built = buildSlot(spec.value(), stored.created_utc_ns, &options);
-    if (!built.ok()) {
-      skip(built.error().message);
-      continue;
-    }
-    std::shared_ptr<Slot> slot = built.value();
-    slot->store_key = stored.key;
-    // The original order through the same code: the same smoother, reorder
-    // window, last seq and idempotency cache as before the restart.
-    bool intact = true;
-    for (const StoredBatch& sb : stored.batches) {
-      Result<IngestBatch> b = decodeBatch(sb.payload);
-      if (!b.ok()) {
-        skip("batch seq " + std::to_string(sb.seq) + ": " + b.status().message());
-        intact = false;
-        break;
-      }
-      b->seq = sb.seq;
-      b->digest = batchDigest(b.value());
-      b->receive_utc_ns = sb.receive_utc_ns;
-      b->receive_mono_ns = monoNowNs();
-      (void)slot->session->ingest(b.value(), b->receive_mono_ns, nullptr);
-      ++batches;
-    }
-    if (!intact) continue;
-    slot->held_fixes.store(slot->session->heldFixes());
     if (stored.ended_utc_ns) {
-      slot->session->finish(*stored.ended_utc_ns);
-      retire(*slot, *stored.ended_utc_ns);
+      // Only its trajectories are wanted, maybe never: replayed when first asked for.
+      auto r = std::make_shared<Retained>();
+      r->ended_utc_ns = *stored.ended_utc_ns;
+      r->store_key = stored.key;
+      keepRetained(stored.vehicle_id, std::move(r));
       ++ended;
       continue;
     }
+    Outcome<std::shared_ptr<Slot>> rebuilt = replayStored(stored, &batches);
+    if (!rebuilt.ok()) {
+      skip(rebuilt.error().message);
+      continue;
+    }
+    std::shared_ptr<Slot> slot = rebuilt.value();
     slot->shard = pool_.assignShard();
     Outcome<std::shared_ptr<Slot>> ins = sessions_.insert(stored.vehicle_id, slot);
     if (!ins.ok()) {
@@ -145,25 +148,59 @@ Status Service::recover() {
   return Status::Ok();
 }
 
+std::optional<ServiceError> Service::rebuildRetained(const std::string& vehicle_id, Retained& r) {
+  if (!store_) return makeError(ErrorKind::kInternal, "ended session '" + vehicle_id + "' has no trajectory");
+  Result<StoredSession> stored = store_->loadSession(r.store_key);
+  if (!stored.ok()) {
+    if (stored.status().code() == StatusCode::kNotFound) {  // pruned meanwhile
+      return makeError(ErrorKind::kNotFound, "no session '" + vehicle_id + "'", "vehicle_id");
+    }
+    log(LogLevel::kError, "store_read_failed", vehicle_id, {{"message", stored.status().message()}});
+    return makeError(ErrorKind::kUnavailable, "session store read failed: " + stored.status().message());
+  }
+  const std::int64_t start_mono_ns = monoNowNs();
+  std::size_t batches = 0;
+  Outcome<std::shared_ptr<Slot>> rebuilt = replayStored(stored.value(), &batches);
+  if (!rebuilt.ok()) {
+    log(LogLevel::kError, "session_not_recovered", vehicle_id,
+        {{"store_key", r.store_key}, {"message", rebuilt.error().message}});
+    return makeError(ErrorKind::kInternal,
+                     "ended session '" + vehicle_id + "' cannot be rebuilt from the store: " + rebuilt.error().message);
+  }
+  Session& session = *rebuilt.value()->session;
+  session.finish(r.ended_utc_ns);
+  const TimeNs lo = std::numeric_limits<TimeNs>::min(), hi = std::numeric_limits<TimeNs>::max();
+  r.realtime = session.trajectory(TrajectoryKind::kRealtime, lo, hi);
+  r.smoothed = session.trajectory(TrajectoryKind::kSmoothed, lo, hi);
+  r.built = true;
+  log(LogLevel::kInfo, "ended_session_rebuilt", vehicle_id,
+      {{"store_key", r.store_key}, {"batches", batches}, {"seconds", nsToS(monoNowNs() - start_mono_ns)}});
+  return std::nullopt;
+}
+
+void Service::keepRetained(const std::string& vehicle_id, std::shared_ptr<Retained> r) {
+  if (!(config_.retention_s > 0.0)) return;
+  std::lock_guard<std::mutex> lock(retained_mu_);
+  retained_[vehicle_id] = std::move(r);
+  while (retained_.size() > config_.max_sessions) {
+    auto oldest = retained_.begin();
+    for (auto it = retained_.begin(); it != retained_.end(); ++it) {
+      if (it->second->ended_utc_ns < oldest->second->ended_utc_ns) oldest = it;
+    }
+    retained_.erase(oldest);
+  }
+}
+
 void Service::retire(Slot& slot, std::int64_t ended_utc_ns) {
   auto r = std::make_shared<Retained>();
   const TimeNs lo = std::numeric_limits<TimeNs>::min(), hi = std::numeric_limits<TimeNs>::max();
   r->realtime = slot.session->trajectory(TrajectoryKind::kRealtime, lo, hi);
   r->smoothed = slot.session->trajectory(TrajectoryKind::kSmoothed, lo, hi);
+  r->built = true;
   r->ended_utc_ns = ended_utc_ns;
+  r->store_key = slot.store_key;
   const std::string& id = slot.session->vehicleId();
-  if (config_.retention_s > 0.0) {
-    std::lock_guard<std::mutex> lock(retained_mu_);
-    retained_[id] = std::move(r);
-    // Bounded like the open sessions: the oldest ended ones go first.
-    while (retained_.size() > config_.max_sessions) {
-      auto oldest = retained_.begin();
-      for (auto it = retained_.begin(); it != retained_.end(); ++it) {
-        if (it->second->ended_utc_ns < oldest->second->ended_utc_ns) oldest = it;
-      }
-      retained_.erase(oldest);
-    }
-  }
+  keepRetained(id, std::move(r));
   if (store_ && slot.store_key > 0) {
     // Not fatal: the session then comes back open after a restart and is
     // closed again by the idle reaper.

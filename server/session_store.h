@@ -1,9 +1,11 @@
 // SessionStore: where the service keeps what it acknowledged, so a restart
 // (crash, kill -9, power loss within the fsync policy) loses nothing it
 // answered for. The service writes a session when it creates it and every
-// accepted batch BEFORE its acknowledgement is sent; on start it reads them
-// all back and replays the batches, in their original order, through the
-// deterministic estimator (server/service_recovery.cc).
+// accepted batch BEFORE its acknowledgement is sent; on start it reads the
+// open sessions back and replays their batches, in their original order,
+// through the deterministic estimator (server/service_recovery.cc). An ended
+// session's batches are read and replayed only when its trajectory is first
+// asked for: start-up time does not grow with the ended sessions retained.
 //
 // Only the inputs are stored, not the estimates: the replay rebuilds the
 // smoother, the reorder window, the idempotency cache and both trajectories
@@ -53,8 +55,11 @@ class SessionStore {
   virtual Status markEnded(std::int64_t key, std::int64_t ended_utc_ns) = 0;
   // Removes a session and its batches at once (a create that did not happen).
   virtual Status eraseSession(std::int64_t key) = 0;
-  // Every stored session with its batches, in creation order.
+  // Every stored session in creation order: an open one with its batches, an
+  // ended one without them (loadSession has them).
   virtual Result<std::vector<StoredSession>> loadAll() = 0;
+  // One session with its batches; kNotFound if there is none (pruned, erased).
+  virtual Result<StoredSession> loadSession(std::int64_t key) = 0;
   // Removes the sessions that ended before cutoff_utc_ns; returns how many.
   virtual Result<std::size_t> pruneEndedBefore(std::int64_t cutoff_utc_ns) = 0;
 

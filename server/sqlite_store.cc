@@ -45,6 +45,38 @@ std::uint64_t fromDb(sqlite3_int64 v) {
   return out;
 }
 
+// A TEXT column as a string; NULL (out of memory while converting) as empty.
+std::string columnText(sqlite3_stmt* s, int col) {
+  const unsigned char* t = sqlite3_column_text(s, col);
+  return t != nullptr
+             ? std::string(reinterpret_cast<const char*>(t), static_cast<std::size_t>(sqlite3_column_bytes(s, col)))
+             : std::string();
+}
+
+// The sessions row the statement is on (columns key, vehicle_id, spec_json,
+// created_utc_ns, ended_utc_ns).
+StoredSession sessionRow(sqlite3_stmt* s) {
+  StoredSession ss;
+  ss.key = sqlite3_column_int64(s, 0);
+  ss.vehicle_id = columnText(s, 1);
+  ss.spec_json = columnText(s, 2);
+  ss.created_utc_ns = sqlite3_column_int64(s, 3);
+  if (sqlite3_column_type(s, 4) != SQLITE_NULL) ss.ended_utc_ns = sqlite3_column_int64(s, 4);
+  return ss;
+}
+
+// The batch the statement is on, its columns seq, receive_utc_ns, payload from `first`.
+StoredBatch batchRow(sqlite3_stmt* s, int first) {
+  StoredBatch b;
+  b.seq = fromDb(sqlite3_column_int64(s, first));
+  b.receive_utc_ns = sqlite3_column_int64(s, first + 1);
+  const void* blob = sqlite3_column_blob(s, first + 2);
+  if (blob != nullptr) {
+    b.payload.assign(static_cast<const char*>(blob), static_cast<std::size_t>(sqlite3_column_bytes(s, first + 2)));
+  }
+  return b;
+}
+
 // Resets a prepared statement whatever way the scope is left.
 struct Reset {
   sqlite3_stmt* s;
@@ -72,10 +104,14 @@ struct SqliteStore::Statements {
   sqlite3_stmt* end = nullptr;
   sqlite3_stmt* erase = nullptr;
   sqlite3_stmt* sessions = nullptr;
-  sqlite3_stmt* batches = nullptr;
+  sqlite3_stmt* open_batches = nullptr;
+  sqlite3_stmt* session = nullptr;
+  sqlite3_stmt* session_batches = nullptr;
   sqlite3_stmt* prune = nullptr;
   ~Statements() {
-    for (sqlite3_stmt* s : {create, append, end, erase, sessions, batches, prune}) sqlite3_finalize(s);
+    for (sqlite3_stmt* s : {create, append, end, erase, sessions, open_batches, session, session_batches, prune}) {
+      sqlite3_finalize(s);
+    }
   }
 };
 
@@ -180,7 +216,12 @@ Status SqliteStore::init(const SqliteStoreOptions& options) {
       {&st_->end, "UPDATE sessions SET ended_utc_ns = ?2 WHERE key = ?1"},
       {&st_->erase, "DELETE FROM sessions WHERE key = ?1"},
       {&st_->sessions, "SELECT key, vehicle_id, spec_json, created_utc_ns, ended_utc_ns FROM sessions ORDER BY key"},
-      {&st_->batches, "SELECT session_key, seq, receive_utc_ns, payload FROM batches ORDER BY rowid"},
+      // An ended session's batches are read when its trajectory is asked for (loadSession).
+      {&st_->open_batches,
+       "SELECT b.session_key, b.seq, b.receive_utc_ns, b.payload FROM batches b JOIN sessions s ON s.key = "
+       "b.session_key WHERE s.ended_utc_ns IS NULL ORDER BY b.rowid"},
+      {&st_->session, "SELECT key, vehicle_id, spec_json, created_utc_ns, ended_utc_ns FROM sessions WHERE key = ?1"},
+      {&st_->session_batches, "SELECT seq, receive_utc_ns, payload FROM batches WHERE session_key = ?1 ORDER BY rowid"},
       {&st_->prune, "DELETE FROM sessions WHERE ended_utc_ns IS NOT NULL AND ended_utc_ns < ?1"},
   };
   for (const auto& [stmt, text] : sql) {
@@ -369,31 +410,44 @@ Result<std::vector<StoredSession>> SqliteStore::loadAll() {
     Reset reset{s};
     int rc = 0;
     while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
-      StoredSession ss;
-      ss.key = sqlite3_column_int64(s, 0);
-      ss.vehicle_id = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
-      ss.spec_json = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
-      ss.created_utc_ns = sqlite3_column_int64(s, 3);
-      if (sqlite3_column_type(s, 4) != SQLITE_NULL) ss.ended_utc_ns = sqlite3_column_int64(s, 4);
+      StoredSession ss = sessionRow(s);
       index[ss.key] = out.size();
       out.push_back(std::move(ss));
     }
     if (rc != SQLITE_DONE) return error("load sessions");
   }
-  sqlite3_stmt* s = st_->batches;
+  sqlite3_stmt* s = st_->open_batches;
   Reset reset{s};
   int rc = 0;
   while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
     const auto it = index.find(sqlite3_column_int64(s, 0));
     if (it == index.end()) continue;  // cannot happen with foreign keys on; tolerated
-    StoredBatch b;
-    b.seq = fromDb(sqlite3_column_int64(s, 1));
-    b.receive_utc_ns = sqlite3_column_int64(s, 2);
-    const void* blob = sqlite3_column_blob(s, 3);
-    b.payload.assign(static_cast<const char*>(blob), static_cast<std::size_t>(sqlite3_column_bytes(s, 3)));
-    out[it->second].batches.push_back(std::move(b));
+    out[it->second].batches.push_back(batchRow(s, 1));
   }
   if (rc != SQLITE_DONE) return error("load batches");
+  return out;
+}
+
+Result<StoredSession> SqliteStore::loadSession(std::int64_t key) {
+  std::lock_guard<std::mutex> lock(mu_);
+  StoredSession out;
+  {
+    sqlite3_stmt* s = st_->session;
+    Reset reset{s};
+    if (Status b = bindError(sqlite3_bind_int64(s, 1, key), "load session", "key"); !b.ok()) return b;
+    const int rc = sqlite3_step(s);
+    if (rc == SQLITE_DONE) {
+      return Status(StatusCode::kNotFound, "session store " + path_ + ": no session " + std::to_string(key));
+    }
+    if (rc != SQLITE_ROW) return error("load session");
+    out = sessionRow(s);
+  }
+  sqlite3_stmt* s = st_->session_batches;
+  Reset reset{s};
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, key), "load session batches", "key"); !b.ok()) return b;
+  int rc = 0;
+  while ((rc = sqlite3_step(s)) == SQLITE_ROW) out.batches.push_back(batchRow(s, 0));
+  if (rc != SQLITE_DONE) return error("load session batches");
   return out;
 }
 

@@ -175,13 +175,28 @@ TEST(SqliteStore, AppendLoadEndPruneErase) {
   EXPECT_EQ(a.created_utc_ns, 100);
   ASSERT_TRUE(a.ended_utc_ns.has_value());
   EXPECT_EQ(*a.ended_utc_ns, 1000);
-  ASSERT_EQ(a.batches.size(), 3u);
-  EXPECT_EQ(a.batches[0].payload, "one");
-  EXPECT_EQ(a.batches[1].seq, std::numeric_limits<std::uint64_t>::max());
-  EXPECT_EQ(a.batches[1].receive_utc_ns, 13);
-  EXPECT_EQ(a.batches[2].seq, 2u);
-  EXPECT_EQ(all.value()[1].batches.at(0).payload, std::string("b\0b", 3));
-  EXPECT_FALSE(all.value()[2].ended_utc_ns.has_value());
+  EXPECT_TRUE(a.batches.empty());  // ended: its batches are read on demand
+  EXPECT_TRUE(all.value()[1].batches.empty());
+  const StoredSession& c = all.value()[2];
+  EXPECT_FALSE(c.ended_utc_ns.has_value());
+  ASSERT_EQ(c.batches.size(), 1u);  // open: with its batches
+  EXPECT_EQ(c.batches[0].payload, "c");
+  Result<StoredSession> a_full = s.value()->loadSession(a.key);
+  ASSERT_TRUE(a_full.ok()) << a_full.status().toString();
+  EXPECT_EQ(a_full->vehicle_id, "car-a");
+  EXPECT_EQ(a_full->spec_json, R"({"x":1})");
+  ASSERT_TRUE(a_full->ended_utc_ns.has_value());
+  EXPECT_EQ(*a_full->ended_utc_ns, 1000);
+  ASSERT_EQ(a_full->batches.size(), 3u);
+  EXPECT_EQ(a_full->batches[0].payload, "one");
+  EXPECT_EQ(a_full->batches[1].seq, std::numeric_limits<std::uint64_t>::max());
+  EXPECT_EQ(a_full->batches[1].receive_utc_ns, 13);
+  EXPECT_EQ(a_full->batches[2].seq, 2u);
+  Result<StoredSession> b_full = s.value()->loadSession(all.value()[1].key);
+  ASSERT_TRUE(b_full.ok());
+  ASSERT_EQ(b_full->batches.size(), 1u);
+  EXPECT_EQ(b_full->batches[0].payload, std::string("b\0b", 3));
+  EXPECT_EQ(s.value()->loadSession(c.key + 100).status().code(), StatusCode::kNotFound);
 
   Result<std::size_t> pruned = s.value()->pruneEndedBefore(2000);  // car-a (ended 1000) only
   ASSERT_TRUE(pruned.ok());
@@ -191,7 +206,7 @@ TEST(SqliteStore, AppendLoadEndPruneErase) {
   ASSERT_TRUE(all.ok());
   ASSERT_EQ(all->size(), 1u);
   EXPECT_EQ(all.value()[0].vehicle_id, "car-b");
-  EXPECT_EQ(all.value()[0].batches.size(), 1u);
+  EXPECT_EQ(s.value()->loadSession(all.value()[0].key)->batches.size(), 1u);
 }
 
 TEST(SqliteStore, ConcurrentAppendsAreAllStoredInFewerCommits) {
@@ -591,6 +606,108 @@ TEST(ServiceRecovery, TwoOpenRowsOfOneVehicleKeepTheNewest) {
   EXPECT_FALSE(rows.value()[1].ended_utc_ns.has_value());
 }
 
+// Recovery replays only the open sessions: an ended one (deleted or
+// idle-closed, kept until retention_s) is rebuilt from its stored batches the
+// first time its trajectory is asked for, so start-up time does not grow with
+// the ended sessions retained.
+TEST(ServiceRecovery, EndedSessionsAreNotReplayedAtStart) {
+  TempDir dir("ended");
+  ASSERT_FALSE(dir.path().empty());
+  const sim::SimData d = sim::simulate(testing::urbanSim(13, 15.0));
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  ASSERT_GE(batches.size(), 30u);
+  ServerConfig c = recoveryConfig();
+  SessionSpec v, w;
+  v.vehicle_id = "v";
+  v.options_json = io::estimatorOptionsToJson(testing::matchedOptions(d));
+  w = v;
+  w.vehicle_id = "w";
+  std::vector<EstimateOut> sm_v, rt_v, rt_w, sm_w_ended;
+  const std::size_t w_open = batches.size() / 2;
+  {
+    std::unique_ptr<Service> s = openService(dir.path(), c);
+    ASSERT_TRUE(s);
+    for (std::size_t round = 0; round < 3; ++round) {  // v: three sessions, each shorter, all ended
+      ASSERT_TRUE(s->createSession(v).ok());
+      for (std::size_t i = 0; i < batches.size() - 5 * round; ++i) ASSERT_TRUE(s->ingest("v", batches[i]).ok());
+      ASSERT_TRUE(s->deleteSession("v").ok());
+    }
+    sm_v = all(*s, "v", TrajectoryKind::kSmoothed);  // the last one's
+    rt_v = all(*s, "v", TrajectoryKind::kRealtime);
+    ASSERT_FALSE(sm_v.empty());
+    ASSERT_TRUE(s->createSession(w).ok());  // w: one ended, one open
+    for (const IngestBatch& b : batches) ASSERT_TRUE(s->ingest("w", b).ok());
+    ASSERT_TRUE(s->deleteSession("w").ok());
+    sm_w_ended = all(*s, "w", TrajectoryKind::kSmoothed);
+    ASSERT_TRUE(s->createSession(w).ok());
+    for (std::size_t i = 0; i < w_open; ++i) ASSERT_TRUE(s->ingest("w", batches[i]).ok());
+    rt_w = all(*s, "w", TrajectoryKind::kRealtime);
+  }
+  std::FILE* log_file = std::tmpfile();
+  ASSERT_NE(log_file, nullptr);
+  Logger logger(LogLevel::kInfo, log_file);
+  std::unique_ptr<Service> s = openService(dir.path(), c, &logger);
+  ASSERT_TRUE(s);
+  const nlohmann::json r = logged(log_file, "sessions_recovered");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(r.value("open", -1), 1);
+  EXPECT_EQ(r.value("batches", std::size_t{0}), w_open) << "ended sessions were replayed at start";
+  // Queryable as before the restart, the newest ended session of a vehicle.
+  expectSame(all(*s, "v", TrajectoryKind::kSmoothed), sm_v);
+  expectSame(all(*s, "v", TrajectoryKind::kRealtime), rt_v);
+  expectSame(all(*s, "v", TrajectoryKind::kSmoothed), sm_v);  // built once, kept
+  expectSame(all(*s, "w", TrajectoryKind::kRealtime), rt_w);  // the open one
+  // Deleted again: its trajectory replaces the older ended one's.
+  ASSERT_TRUE(s->deleteSession("w").ok());
+  EXPECT_LT(all(*s, "w", TrajectoryKind::kSmoothed).size(), sm_w_ended.size());
+  s.reset();  // it logs until it is gone
+  std::fclose(log_file);
+}
+
+// Start-up time with many ended sessions in the store (docs/server.md,
+// Durability): run by hand with --gtest_also_run_disabled_tests.
+TEST(ServiceRecovery, DISABLED_StartUpTimeWithManyEndedSessions) {
+  TempDir dir("startup");
+  ASSERT_FALSE(dir.path().empty());
+  constexpr int kVehicles = 20, kSessionsPerVehicle = 3;
+  const sim::SimData d = sim::simulate(testing::urbanSim(17, 60.0));
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  nlohmann::json spec;
+  spec["options"] = nlohmann::json::parse(io::estimatorOptionsToJson(testing::matchedOptions(d)));
+  spec["late_tolerance_s"] = 0.0;
+  spec["idle_timeout_s"] = 60.0;
+  std::vector<std::string> payloads;
+  for (const IngestBatch& b : batches) payloads.push_back(encodeBatch(b));
+  {
+    Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+    ASSERT_TRUE(st.ok());
+    const std::int64_t now_ns = static_cast<std::int64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+            .count());
+    std::int64_t t = now_ns - 3600'000'000'000LL;
+    for (int r = 0; r < kSessionsPerVehicle; ++r) {
+      for (int v = 0; v < kVehicles; ++v) {
+        const std::int64_t key = st.value()->createSession("car-" + std::to_string(v), spec.dump(), ++t).value();
+        for (std::size_t i = 0; i < batches.size(); ++i) {
+          ASSERT_TRUE(st.value()->appendBatch(key, {batches[i].seq, t, payloads[i]}).ok());
+        }
+        ASSERT_TRUE(st.value()->markEnded(key, ++t).ok());
+      }
+    }
+  }
+  ServerConfig c = recoveryConfig();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<Service> s = openService(dir.path(), c);
+  const double recover_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(s);
+  const auto t1 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(all(*s, "car-0", TrajectoryKind::kSmoothed).empty());
+  const double first_query_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  std::printf("%d ended sessions (%d vehicles x %d) of %zu batches each: recover %.2f s, first query %.2f s\n",
+              kVehicles * kSessionsPerVehicle, kVehicles, kSessionsPerVehicle, batches.size(), recover_s,
+              first_query_s);
+}
+
 // A store whose writes fail on demand (a full disk, a yanked volume).
 class FailingStore final : public SessionStore {
  public:
@@ -607,6 +724,7 @@ class FailingStore final : public SessionStore {
   Status markEnded(std::int64_t, std::int64_t) override { return Status::Ok(); }
   Status eraseSession(std::int64_t) override { return Status::Ok(); }
   Result<std::vector<StoredSession>> loadAll() override { return std::vector<StoredSession>{}; }
+  Result<StoredSession> loadSession(std::int64_t) override { return Status(StatusCode::kNotFound, "none"); }
   Result<std::size_t> pruneEndedBefore(std::int64_t) override { return std::size_t{0}; }
   Counters counters() const override { return counters_; }
 
