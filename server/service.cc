@@ -145,7 +145,12 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   Outcome<std::shared_ptr<Slot>> built = buildSlot(spec, now_utc_ns, &options);
   if (!built.ok()) return built.error();
   std::shared_ptr<Slot> slot = built.value();
-  if (sessions_.find(spec.vehicle_id)) {  // before the store write; insert() below decides races
+  // One create at a time from the check to the insert: a create that loses a
+  // race is refused before it writes a row, so no second open row of the
+  // vehicle is left for recovery to take for the newest if the erase of the
+  // loser's row failed.
+  std::lock_guard<std::mutex> create_lock(create_mu_);
+  if (sessions_.find(spec.vehicle_id)) {
     return makeError(ErrorKind::kConflict, "session '" + spec.vehicle_id + "' exists", "vehicle_id");
   }
   SessionInfo info = slot->session->info();  // not yet shared: safe to read here
@@ -162,7 +167,12 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   Outcome<std::shared_ptr<Slot>> ins = sessions_.insert(spec.vehicle_id, slot);
   if (!ins.ok()) {
     pool_.releaseShard(slot->shard);
-    if (store_) (void)store_->eraseSession(slot->store_key);
+    if (store_) {
+      // Left open, the row comes back as an empty session after a restart, closed by the idle reaper.
+      if (Status e = store_->eraseSession(slot->store_key); !e.ok()) {
+        log(LogLevel::kError, "store_write_failed", spec.vehicle_id, {{"message", e.message()}});
+      }
+    }
     return ins.error();
   }
   metrics_.sessions_created.fetch_add(1);

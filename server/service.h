@@ -136,6 +136,7 @@ class Service {
   WorkerPool pool_;
   std::unique_ptr<SessionStore> store_;  // nullptr = memory only
   std::shared_ptr<TrajectoryBudget> trajectory_budget_;  // shared with the sessions (they may outlive their map entry)
+  std::mutex create_mu_;  // createSession: one at a time from its existence check to its insert
   std::atomic<bool> ready_{true};
   std::mutex reaper_mu_;
   std::condition_variable reaper_cv_;

@@ -764,5 +764,69 @@ TEST(ServiceRecovery, StoreWriteFailuresAre503AndChangeNothing) {
   EXPECT_EQ(store->counters().batches_written, 2u);
 }
 
+// The real store, with its creates held until two meet (or a bound passes)
+// and its erases failing (a full disk): what a lost create race leaves behind.
+class MeetingStore final : public SessionStore {
+ public:
+  explicit MeetingStore(std::unique_ptr<SqliteStore> inner) : inner_(std::move(inner)) {}
+  Result<std::int64_t> createSession(const std::string& id, const std::string& spec, std::int64_t t) override {
+    creates_.arrive();
+    (void)creates_.waitFor(2, 1.0);
+    return inner_->createSession(id, spec, t);
+  }
+  Status appendBatch(std::int64_t key, const StoredBatch& b) override { return inner_->appendBatch(key, b); }
+  Status markEnded(std::int64_t key, std::int64_t t) override { return inner_->markEnded(key, t); }
+  Status eraseSession(std::int64_t) override { return Status(StatusCode::kIoError, "disk full"); }
+  Result<std::vector<StoredSession>> loadAll() override { return inner_->loadAll(); }
+  Result<StoredSession> loadSession(std::int64_t key) override { return inner_->loadSession(key); }
+  Result<std::size_t> pruneEndedBefore(std::int64_t t) override { return inner_->pruneEndedBefore(t); }
+  Counters counters() const override { return inner_->counters(); }
+
+ private:
+  std::unique_ptr<SqliteStore> inner_;
+  Gate creates_;
+};
+
+// Two creates of one vehicle at once: one wins, the other is a 409 that
+// wrote nothing, so no second open row exists for recovery to prefer over
+// the winner's (an erase of the loser's row can fail).
+TEST(ServiceRecovery, ConcurrentCreatesOfOneVehicleStoreOneRow) {
+  TempDir dir("race");
+  ASSERT_FALSE(dir.path().empty());
+  const sim::SimData d = sim::simulate(testing::urbanSim(5, 5.0));
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  SessionSpec spec;
+  spec.vehicle_id = "car";
+  spec.options_json = io::estimatorOptionsToJson(testing::matchedOptions(d));
+  const ServerConfig c = recoveryConfig();
+  {
+    Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+    ASSERT_TRUE(st.ok()) << st.status().toString();
+    Service s(c, nullptr, std::make_unique<MeetingStore>(std::move(st.value())));
+    ASSERT_TRUE(s.recover().ok());
+    Outcome<SessionInfo> first = makeError(ErrorKind::kInternal, "not run");
+    Outcome<SessionInfo> second = makeError(ErrorKind::kInternal, "not run");
+    std::thread t1([&] { first = s.createSession(spec); });
+    std::thread t2([&] { second = s.createSession(spec); });
+    t1.join();
+    t2.join();
+    ASSERT_NE(first.ok(), second.ok());
+    EXPECT_EQ((first.ok() ? second : first).error().kind, ErrorKind::kConflict);
+    ASSERT_TRUE(s.ingest("car", batches[0]).ok());
+  }
+  {
+    Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path());
+    ASSERT_TRUE(st.ok()) << st.status().toString();
+    Result<std::vector<StoredSession>> rows = st.value()->loadAll();
+    ASSERT_TRUE(rows.ok());
+    EXPECT_EQ(rows->size(), 1u);
+  }
+  std::unique_ptr<Service> s = openService(dir.path(), c);
+  ASSERT_TRUE(s);
+  Outcome<SessionInfo> info = s->getSession("car");
+  ASSERT_TRUE(info.ok()) << info.error().message;
+  EXPECT_EQ(info->last_seq, batches[0].seq);  // the winner's batch
+}
+
 }  // namespace
 }  // namespace rtfgo::server
