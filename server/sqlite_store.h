@@ -4,7 +4,8 @@
 // commit is under way wait and go into the next transaction together, so one
 // fsync serves every worker that was waiting: with one fsync per batch the
 // disk's fsync latency alone would bound the batches per second of the whole
-// server (docs/server.md, Durability, has the figures).
+// server (docs/server.md, Durability, has the figures). Each member succeeds
+// or fails on its own: one the database refuses does not fail the others.
 //
 // Fsync policy (`synchronous`):
 //  * kFull (default): every commit is fsynced before it returns - an
@@ -20,6 +21,7 @@
 
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -59,25 +61,43 @@ class SqliteStore final : public SessionStore {
   Status markEnded(std::int64_t key, std::int64_t ended_utc_ns) override;
   Status eraseSession(std::int64_t key) override;
   Result<std::vector<StoredSession>> loadAll() override;
+  Result<StoredSession> loadSession(std::int64_t key) override;
   Result<std::size_t> pruneEndedBefore(std::int64_t cutoff_utc_ns) override;
   Counters counters() const override;
 
   const std::string& path() const { return path_; }
 
  private:
+  // Test seam (tests/server_store_test.cc): holds a group commit open, makes it
+  // fail, or narrows what a statement can bind; unset in the server.
+  friend class SqliteStoreTestPeer;
+  struct TestHooks {
+    std::function<void()> queued;                        // an append joined the queue (queue_mu_ held)
+    std::function<void(std::size_t members)> in_commit;  // a group's transaction has begun (mu_ held)
+  };
+  void limitValueBytesForTest(int bytes);
+
   struct Statements;
   struct PendingAppend {
     std::int64_t key;
     const StoredBatch* batch;
     bool done = false;
-    Status status;
+    Status status;  // its outcome, set by the commit of its group
   };
   SqliteStore(std::string path, sqlite3* db);
-  // One transaction for the group; every member gets its outcome.
-  Status commitGroup(const std::vector<PendingAppend*>& group);
+  // Takes the queue as one group and commits it (queue_mu_ held on entry and
+  // on return, released meanwhile); never throws.
+  void leadGroup(std::unique_lock<std::mutex>& lock);
+  // One transaction for the group; every member gets its outcome. May throw
+  // (out of memory): leadGroup answers the group then.
+  void commitGroup(const std::vector<PendingAppend*>& group);
+  void failGroup(const std::vector<PendingAppend*>& group, const char* what) noexcept;
+  Status insertBatch(const PendingAppend& p);  // one member's INSERT (mu_ held, in a transaction)
   Status init(const SqliteStoreOptions& options);
   Status error(const std::string& what) const;  // the connection's last error, naming the file
   Status exec(const char* sql);
+  // Ok for SQLITE_OK, else an error naming the statement and the parameter.
+  Status bindError(int rc, const char* statement, const char* parameter) const;
 
   std::string path_;
   sqlite3* db_ = nullptr;
@@ -90,6 +110,7 @@ class SqliteStore final : public SessionStore {
   std::condition_variable queue_cv_;
   std::vector<PendingAppend*> queue_;
   bool committing_ = false;
+  TestHooks hooks_;
 };
 
 }  // namespace rtfgo::server
