@@ -55,6 +55,7 @@ void visitFields(const EstimatorOptions& o, V& v) {
   v.real("imu.accel_bias_rw_mps3_sqrthz", o.imu.accel_bias_rw_mps3_sqrthz, "m/s^3/sqrt(Hz)", Rule::kPositive);
   v.real("imu.gyro_bias_prior_radps", o.imu.gyro_bias_prior_radps, "rad/s", Rule::kPositive);
   v.real("imu.accel_bias_prior_mps2", o.imu.accel_bias_prior_mps2, "m/s^2", Rule::kPositive);
+  v.real("imu.bias_tau_s", o.imu.bias_tau_s, "s, 0 = random walk", Rule::kDuration);
   v.lever("l_b_ant_m", o.l_b_ant_m);
   v.lever("l_b_out_m", o.l_b_out_m);
   v.rotation("R_v_b", o.R_v_b);

@@ -33,6 +33,7 @@ std::vector<Binding> bindings(EstimatorOptions& o) {
       {"imu.accel_bias_rw_mps3_sqrthz", Kind::kReal, &o.imu.accel_bias_rw_mps3_sqrthz},
       {"imu.gyro_bias_prior_radps", Kind::kReal, &o.imu.gyro_bias_prior_radps},
       {"imu.accel_bias_prior_mps2", Kind::kReal, &o.imu.accel_bias_prior_mps2},
+      {"imu.bias_tau_s", Kind::kReal, &o.imu.bias_tau_s},
       {"l_b_ant_m", Kind::kVec3, &o.l_b_ant_m},
       {"l_b_out_m", Kind::kVec3, &o.l_b_out_m},
       {"R_v_b", Kind::kMat3, &o.R_v_b},

@@ -90,6 +90,54 @@ TEST(BiasRandomWalkFactor, AnalyticJacobiansMatchNumeric) {
   }
 }
 
+// Gauss–Markov (ImuNoise::bias_tau_s): b_j − φ b_i whitened by
+// q sqrt(τ/2 (1 − φ²)); the random walk's σ as τ → ∞; Jacobians checked numerically.
+TEST(BiasRandomWalkFactor, GaussMarkovDecaysTheBiasAndMatchesTheWalkForShortSteps) {
+  ImuNoise noise;
+  noise.bias_tau_s = 300.0;
+  const double dt = 1.0;
+  const BiasRandomWalkFactor f(dt, noise);
+  ASSERT_TRUE(f.valid());
+  const double phi = std::exp(-dt / 300.0);
+  EXPECT_DOUBLE_EQ(f.phi(), phi);
+  EXPECT_NEAR(f.sigma_g(), noise.gyro_bias_rw_radps2_sqrthz * std::sqrt(150.0 * (1.0 - phi * phi)), 1e-18);
+  EXPECT_NEAR(f.sigma_g() / BiasRandomWalkFactor(dt, ImuNoise{}).sigma_g(), 1.0, 2e-3);  // dt << τ: the walk's
+  std::mt19937 rng(5);
+  SpeedBias i = randomSpeedBias(rng), j = randomSpeedBias(rng);
+  const Vec6 r = evaluate(f, i, j);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(r[k], (j[3 + k] - phi * i[3 + k]) / f.sigma_a(), 1e-9 * std::abs(r[k]));
+    EXPECT_NEAR(r[3 + k], (j[6 + k] - phi * i[6 + k]) / f.sigma_g(), 1e-9 * std::abs(r[3 + k]));
+  }
+  // A bias that decayed as the model says leaves no residual.
+  SpeedBias decayed = i;
+  for (int c = 3; c < 9; ++c) decayed[c] = phi * i[c];
+  EXPECT_LT(evaluate(f, i, decayed).norm(), 1e-9);
+
+  const double* params[2] = {i.data(), j.data()};
+  Vec6 r0;
+  Jac J[2];
+  double* jac[2] = {J[0].data(), J[1].data()};
+  ASSERT_TRUE(f.Evaluate(params, r0.data(), jac));
+  for (int k = 0; k < 2; ++k) {
+    Jac Jn;
+    const double h = 1e-6;
+    for (int c = 0; c < kSpeedBiasSize; ++c) {
+      SpeedBias p[2] = {i, j}, m[2] = {i, j};
+      p[k][c] += h;
+      m[k][c] -= h;
+      Jn.col(c) = (evaluate(f, p[0], p[1]) - evaluate(f, m[0], m[1])) / (2 * h);
+    }
+    const double scale = J[k].cwiseAbs().maxCoeff();
+    EXPECT_LT((J[k] - Jn).cwiseAbs().maxCoeff(), 1e-6 * scale) << "block " << k;
+  }
+  EXPECT_NEAR((J[0] + phi * J[1]).cwiseAbs().maxCoeff(), 0.0, 1e-9 * J[1].cwiseAbs().maxCoeff());
+
+  ImuNoise bad = noise;
+  bad.bias_tau_s = -1.0;
+  EXPECT_FALSE(BiasRandomWalkFactor(dt, bad).valid());
+}
+
 TEST(BiasRandomWalkFactor, GuardsAgainstBadInput) {
   const ImuNoise noise;
   EXPECT_TRUE(BiasRandomWalkFactor(0.1, noise).valid());

@@ -34,6 +34,7 @@ EstimatorOptions allChanged() {
   o.imu.accel_bias_rw_mps3_sqrthz = 0.00011751767903346351;
   o.imu.gyro_bias_prior_radps = 0.003490658503988659;
   o.imu.accel_bias_prior_mps2 = 0.15;
+  o.imu.bias_tau_s = 120.0;
   o.l_b_ant_m = Eigen::Vector3d(0.0, 0.86, -0.31);
   o.l_b_out_m = Eigen::Vector3d(0.0, 0.0, 0.14);
   o.R_v_b << -0.98866, -0.092586, 0.118231, -0.093239, 0.995644, 0.0, -0.117716, -0.011024, -0.992986;

@@ -1,11 +1,16 @@
-// Bias random-walk factor between consecutive nodes i and j.
+// Bias evolution factor between consecutive nodes i and j.
 //
-// Model: ḃ_a = η_ba, ḃ_g = η_bg (white, densities of ImuNoise), so over dt_s
-// b_j − b_i ~ N(0, σ² I) per axis with σ = rw_density · sqrt(dt_s)
-// (Forster et al. 2017 T-RO, the bias model following eq. 45).
+// Random walk (ImuNoise::bias_tau_s = 0): ḃ = η (white, the *_bias_rw
+// densities q of ImuNoise), so over dt_s b_j − b_i ~ N(0, σ² I) per axis with
+// σ = q sqrt(dt_s) (Forster et al. 2017 T-RO, the bias model following eq. 45).
+// First-order Gauss–Markov (bias_tau_s = τ > 0): ḃ = −b/τ + η, the same q
+// driving it (steady-state sigma q sqrt(τ/2)), so b_j − φ b_i ~ N(0, σ² I) with
+// φ = exp(−dt/τ), σ² = q² τ/2 (1 − φ²) (→ q² dt as τ → ∞); the bias then
+// decays towards 0 between fixes, which suits a bias whose turn-on part was
+// calibrated out (a large turn-on bias wants the random walk).
 //
 // Parameter blocks: speed_bias_i[9], speed_bias_j[9] = {v, b_a, b_g}.
-// Residual (whitened) r = [(b_a_j − b_a_i)/σ_a, (b_g_j − b_g_i)/σ_g].
+// Residual (whitened) r = [(b_a_j − φ b_a_i)/σ_a, (b_g_j − φ b_g_i)/σ_g].
 #pragma once
 
 #include <ceres/sized_cost_function.h>
@@ -23,6 +28,7 @@ class BiasRandomWalkFactor : public ceres::SizedCostFunction<6, 9, 9> {
   bool valid() const { return valid_; }
   double sigma_a() const { return sigma_a_; }  // m/s^2
   double sigma_g() const { return sigma_g_; }  // rad/s
+  double phi() const { return phi_; }          // 1 for the random walk
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
@@ -30,6 +36,7 @@ class BiasRandomWalkFactor : public ceres::SizedCostFunction<6, 9, 9> {
  private:
   double sigma_a_ = 0.0, sigma_g_ = 0.0;
   double inv_sigma_a_ = 0.0, inv_sigma_g_ = 0.0;
+  double phi_ = 1.0;
   bool valid_ = false;
 };
 
