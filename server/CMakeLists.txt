@@ -4,11 +4,13 @@
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 # The session store's embedded backend (server/sqlite_store.h): Debian libsqlite3-dev.
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+# Its shared backend (server/postgres_store.h, --store postgres://...): Debian libpq-dev.
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET libpq)
 find_package(Threads REQUIRED)
 
 set(RTFGO_SERVER_CORE_SOURCES
   server_config.cc session.cc worker_pool.cc session_manager.cc metrics.cc service.cc service_ingest.cc
-  service_recovery.cc batch_codec.cc sqlite_store.cc)
+  service_recovery.cc batch_codec.cc sqlite_store.cc postgres_pool.cc postgres_store.cc)
 foreach(opt json_codec.cc json_codec_parse.cc json_limits.cc http_request_checks.cc http_connection.cc http_server.cc)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${opt})
     list(APPEND RTFGO_SERVER_CORE_SOURCES ${opt})
@@ -31,7 +33,7 @@ add_library(rtfgo::server ALIAS rtfgo_server_core)
 target_include_directories(rtfgo_server_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_server_core
   PUBLIC rtfgo::estimator rtfgo::io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads
-  PRIVATE PkgConfig::SQLITE3 rtfgo_warnings)
+  PRIVATE PkgConfig::SQLITE3 PkgConfig::LIBPQ rtfgo_warnings)
 if(RTFGO_SERVER_DDS)
   target_link_libraries(rtfgo_server_core PUBLIC rtfgo::dds_wire)
   add_dependencies(rtfgo_server_core rtfgo_dds_idl_generate)

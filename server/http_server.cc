@@ -29,6 +29,9 @@ constexpr const char* kJson = "application/json";
 
 void sendError(httplib::Response& res, const ServiceError& e) {
   res.status = httpStatus(e.kind);
+  // Every 503 is transient (a store that is down, a full queue, a shutdown
+  // with a restart behind it): say when to come back (RFC 9110 10.2.3), s.
+  if (res.status == 503) res.set_header("Retry-After", "1");
   res.set_content(json_codec::errorJson(e), kJson);
 }
 

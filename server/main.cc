@@ -10,6 +10,7 @@
 
 #include "server/http_server.h"
 #include "server/server_config.h"
+#include "server/postgres_store.h"
 #include "server/service.h"
 #include "server/sqlite_store.h"
 #ifdef RTFGO_HAVE_DDS
@@ -46,6 +47,14 @@ Options:
                       fsync per write (default full: nothing acknowledged lost on
                       power loss) or at WAL checkpoints only (normal: a crash of
                       the process loses nothing, a power loss the last writes)
+  --store URI         the shared PostgreSQL store instead of the SQLite one in
+                      --data-dir: a libpq URI, postgres://USER@HOST:PORT/DB or
+                      postgresql:///DB?host=/run/postgresql (the schema is
+                      created / migrated at start). While the database is
+                      unreachable ingest answers 503 with Retry-After and
+                      acknowledges nothing; it reconnects by itself.
+                      --store-pool-size N (default 4 connections),
+                      --store-connect-timeout-s S (default 5)
   --retention-s S     deleted / idle-closed sessions' trajectories stay
                       queryable this long (default 86400)
   --<field> VALUE     any other config field, e.g. --max-sessions 500,
@@ -151,7 +160,24 @@ int main(int argc, char** argv) {
   logger.log(rtfgo::server::LogLevel::kInfo, "config", "",
              {{"config", nlohmann::ordered_json::parse(rtfgo::server::serverConfigToJson(config), nullptr, false)}});
   std::unique_ptr<rtfgo::server::SessionStore> store;
-  if (config.data_dir != "none") {
+  if (!config.store.empty()) {
+    rtfgo::server::PostgresStoreOptions po;
+    po.conninfo = config.store;
+    po.pool_size = config.store_pool_size;
+    po.connect_timeout_s = config.store_connect_timeout_s;
+    rtfgo::Result<std::unique_ptr<rtfgo::server::PostgresStore>> opened = rtfgo::server::PostgresStore::open(po);
+    if (!opened.ok()) {
+      logger.log(rtfgo::server::LogLevel::kError, "store_open_failed", "", {{"message", opened.status().message()}});
+      std::fprintf(stderr, "rtfgo-server: %s\n", opened.status().toString().c_str());
+      return 1;
+    }
+    logger.log(rtfgo::server::LogLevel::kInfo, "store_opened", "",
+               {{"backend", "postgres"},
+                {"database", opened.value()->where()},
+                {"schema_version", rtfgo::server::PostgresStore::schemaVersion()},
+                {"pool_size", config.store_pool_size}});
+    store = std::move(opened.value());
+  } else if (config.data_dir != "none") {
     rtfgo::server::SqliteStoreOptions so;
     so.synchronous = rtfgo::server::parseSqliteSync(config.store_synchronous).value();  // validated above
     rtfgo::Result<std::unique_ptr<rtfgo::server::SqliteStore>> opened = rtfgo::server::SqliteStore::open(config.data_dir, so);
@@ -161,7 +187,7 @@ int main(int argc, char** argv) {
       return 1;
     }
     logger.log(rtfgo::server::LogLevel::kInfo, "store_opened", "",
-               {{"path", opened.value()->path()}, {"synchronous", config.store_synchronous}});
+               {{"backend", "sqlite"}, {"path", opened.value()->path()}, {"synchronous", config.store_synchronous}});
     store = std::move(opened.value());
   }
   rtfgo::server::Service service(config, &logger, std::move(store));

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "io/config_json.h"
+#include "server/postgres_pool.h"
 
 namespace rtfgo::server {
 namespace {
@@ -56,6 +57,9 @@ std::vector<Field> fields(ServerConfig& c) {
           {"log_level", &c.log_level},
           {"data_dir", &c.data_dir},
           {"store_synchronous", &c.store_synchronous},
+          {"store", &c.store},
+          {"store_pool_size", &c.store_pool_size},
+          {"store_connect_timeout_s", &c.store_connect_timeout_s},
           {"retention_s", &c.retention_s}};
 }
 
@@ -120,6 +124,14 @@ Status ServerConfig::validate() const {
   }
   if (data_dir.empty()) return bad("data_dir must be a directory or \"none\"");
   if (store_synchronous != "full" && store_synchronous != "normal") return bad("store_synchronous must be full|normal");
+  if (!store.empty()) {
+    if (!isPostgresUri(store)) return bad("store must be \"\" (SQLite in data_dir) or a postgres:// or postgresql:// URI");
+    PostgresStoreOptions pg;
+    pg.conninfo = store;
+    pg.pool_size = store_pool_size;
+    pg.connect_timeout_s = store_connect_timeout_s;
+    if (Status s = pg.validate(); !s.ok()) return bad("store: " + s.message());
+  }
   if (!(retention_s >= 0.0 && retention_s <= 3.2e7)) return bad("retention_s must be in [0, 3.2e7] s (about a year)");
   if (!(estimator.lag_s <= max_lag_s)) return bad("estimator.lag_s exceeds max_lag_s");
   if (!(estimator.robust_window_s <= max_lag_s)) return bad("estimator.robust_window_s exceeds max_lag_s");
@@ -183,6 +195,7 @@ std::string serverConfigToJson(const ServerConfig& config, bool redact_secrets) 
   // estimatorOptionsToJson writes inf as "inf" strings; keep its text as the nested object.
   j["estimator"] = json::parse(io::estimatorOptionsToJson(c.estimator), nullptr, false);
   if (redact_secrets && !c.auth_token.empty()) j["auth_token"] = "***";  // never print the secret
+  if (redact_secrets) j["store"] = redactPostgresUri(c.store);
   return j.dump(2);
 }
 

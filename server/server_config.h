@@ -75,6 +75,13 @@ struct ServerConfig {
   // written there before its acknowledgement, and replayed on start.
   // "none" = memory only (a restart loses every session).
   std::string data_dir = "rtfgo-data";
+  // "" = the embedded SQLite store in data_dir (above). A libpq URI
+  // ("postgres://user@host:5432/db", "postgresql:///db?host=/run/postgresql")
+  // = the shared PostgreSQL store (server/postgres_store.h); data_dir and
+  // store_synchronous are then unused (the database's synchronous_commit rules).
+  std::string store;
+  std::size_t store_pool_size = 4;         // PostgreSQL connections at most
+  double store_connect_timeout_s = 5.0;    // per PostgreSQL connection attempt, s (whole seconds, >= 2 in libpq)
   // "full": each write fsynced (nothing acknowledged lost, power loss included);
   // "normal": fsync at WAL checkpoints only (a process crash loses nothing, a
   // power loss the last transactions). docs/server.md, Durability.

@@ -1,0 +1,89 @@
+// PostgresStore: the SessionStore in a PostgreSQL database through libpq's C
+// API, for servers that share one durable store (issue 16). Selected by
+// `rtfgo-server --store postgres://...`; SqliteStore stays the embedded default.
+//
+// Schema: versioned (table schema_version), migrations an ordered list in
+// postgres_store.cc applied on open in one transaction under an advisory
+// lock (two servers starting at once do not both migrate); re-opening an
+// up-to-date database changes nothing, a database of a newer schema than this
+// server knows is refused (FailedPrecondition) rather than misread.
+//
+// Writes: batches are group-committed like SqliteStore's - appendBatch calls
+// that arrive while a commit is under way go into the next transaction
+// together, one COMMIT (one WAL flush, synchronous_commit as the database is
+// configured) for all of them. The other calls run one transaction each on a
+// connection of the pool (server/postgres_pool.h), so a load or a prune does
+// not wait behind the batch log.
+//
+// Failures: every libpq result is checked; a lost connection (database down
+// or restarted) gives a non-Ok Status (the service answers 503 with
+// Retry-After), never an exception or an exit, and the next call connects
+// again by itself. A statement is retried on a new connection only when its
+// BEGIN failed on a connection that had sat idle (nothing of ours ran); a
+// COMMIT whose answer is lost is reported as a failure although it may have
+// been applied: the client then retries the batch and the replay's
+// idempotency check (same seq, same digest) applies it once.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "server/postgres_pool.h"
+#include "server/session_store.h"
+
+namespace rtfgo::server {
+
+class PostgresStore final : public SessionStore {
+ public:
+  // The schema version this server writes (the last migration's number).
+  static int schemaVersion();
+
+  // Connects once (an error names the database), applies the migrations.
+  static Result<std::unique_ptr<PostgresStore>> open(const PostgresStoreOptions& options);
+  ~PostgresStore() override;
+  PostgresStore(const PostgresStore&) = delete;
+  PostgresStore& operator=(const PostgresStore&) = delete;
+
+  Result<std::int64_t> createSession(const std::string& vehicle_id, const std::string& spec_json,
+                                     std::int64_t created_utc_ns) override;
+  Status appendBatch(std::int64_t key, const StoredBatch& batch) override;
+  Status markEnded(std::int64_t key, std::int64_t ended_utc_ns) override;
+  Status eraseSession(std::int64_t key) override;
+  Result<std::vector<StoredSession>> loadAll() override;
+  Result<std::size_t> pruneEndedBefore(std::int64_t cutoff_utc_ns) override;
+  Counters counters() const override;
+
+  // "host=... port=... dbname=... user=..." (no password), for the logs.
+  const std::string& where() const { return pool_->where(); }
+  std::size_t connectsMade() const { return pool_->connectsMade(); }
+
+ private:
+  struct PendingAppend {
+    std::int64_t key;
+    const StoredBatch* batch;
+    bool done = false;
+    Status status;
+  };
+  explicit PostgresStore(std::unique_ptr<PgPool> pool);
+  Status migrate();
+  // BEGIN; body(conn); COMMIT on a pooled connection; ROLLBACK when body fails.
+  Status transaction(const char* what, const std::function<Status(pg_conn*)>& body, bool repeatable_read = false);
+  Status commitGroup(const std::vector<PendingAppend*>& group);
+
+  std::unique_ptr<PgPool> pool_;
+  mutable std::mutex counters_mu_;
+  Counters counters_;
+  // Group commit (as in SqliteStore): appends waiting for the next
+  // transaction, and whether a caller is committing one now.
+  std::mutex queue_mu_;
+  std::condition_variable queue_cv_;
+  std::vector<PendingAppend*> queue_;
+  bool committing_ = false;
+};
+
+}  // namespace rtfgo::server
