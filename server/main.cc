@@ -9,8 +9,8 @@
 #include <vector>
 
 #include "server/http_server.h"
-#include "server/server_config.h"
 #include "server/postgres_store.h"
+#include "server/server_config.h"
 #include "server/service.h"
 #include "server/sqlite_store.h"
 #ifdef RTFGO_HAVE_DDS

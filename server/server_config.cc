@@ -125,7 +125,9 @@ Status ServerConfig::validate() const {
   if (data_dir.empty()) return bad("data_dir must be a directory or \"none\"");
   if (store_synchronous != "full" && store_synchronous != "normal") return bad("store_synchronous must be full|normal");
   if (!store.empty()) {
-    if (!isPostgresUri(store)) return bad("store must be \"\" (SQLite in data_dir) or a postgres:// or postgresql:// URI");
+    if (!isPostgresUri(store)) {
+      return bad("store must be \"\" (SQLite in data_dir) or a postgres:// or postgresql:// URI");
+    }
     PostgresStoreOptions pg;
     pg.conninfo = store;
     pg.pool_size = store_pool_size;

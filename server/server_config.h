@@ -80,8 +80,8 @@ struct ServerConfig {
   // = the shared PostgreSQL store (server/postgres_store.h); data_dir and
   // store_synchronous are then unused (the database's synchronous_commit rules).
   std::string store;
-  std::size_t store_pool_size = 4;         // PostgreSQL connections at most
-  double store_connect_timeout_s = 5.0;    // per PostgreSQL connection attempt, s (whole seconds, >= 2 in libpq)
+  std::size_t store_pool_size = 4;       // PostgreSQL connections at most
+  double store_connect_timeout_s = 5.0;  // per PostgreSQL connection attempt, s (whole seconds, >= 2 in libpq)
   // "full": each write fsynced (nothing acknowledged lost, power loss included);
   // "normal": fsync at WAL checkpoints only (a process crash loses nothing, a
   // power loss the last transactions). docs/server.md, Durability.

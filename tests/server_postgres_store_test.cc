@@ -7,7 +7,7 @@
 //  * the database stopped mid-run (fast shutdown and crash): appends fail
 //    with a Status, the service answers 503 with Retry-After, and after the
 //    restart the same store object writes again with nothing acknowledged lost.
-// Missing PostgreSQL binaries fail these tests (CI installs them).
+// Missing PostgreSQL binaries skip these tests (CI installs them).
 #include <Eigen/Core>
 // clang-format off
 #include <httplib.h>
@@ -59,7 +59,7 @@ PostgresStoreOptions pgOptions(const std::string& db) {
   return o;
 }
 
-#define REQUIRE_CLUSTER() ASSERT_TRUE(cluster().error().empty()) << cluster().error()
+#define REQUIRE_CLUSTER() RTFGO_REQUIRE_PG(cluster())
 
 // --- the store contract, both backends ---
 
@@ -85,7 +85,10 @@ class StoreContract : public ::testing::TestWithParam<std::string> {
       EXPECT_TRUE(s.ok()) << s.status().toString();
       return s.ok() ? std::move(s.value()) : nullptr;
     }
-    Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir_, {SqliteStoreOptions::Sync::kNormal, 2.0});
+    // kFull: each commit waits for its fsync, long enough for concurrent
+    // appends to queue behind it (without one a commit is so short that
+    // group commit rarely shows).
+    Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir_, {SqliteStoreOptions::Sync::kFull, 2.0});
     EXPECT_TRUE(s.ok()) << s.status().toString();
     return s.ok() ? std::move(s.value()) : nullptr;
   }

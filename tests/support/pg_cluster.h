@@ -8,8 +8,8 @@
 // initdb and postgres refuse to run as root: as root (CI) they run as the
 // `postgres` system user (Debian's postgresql package creates it), the
 // directories chowned to it. Binaries: $RTFGO_PG_BINDIR, else the newest
-// /usr/lib/postgresql/<version>/bin. Missing binaries are an error() - the
-// tests fail with it, they do not skip (CI installs postgresql).
+// /usr/lib/postgresql/<version>/bin. Missing binaries make the tests skip
+// (RTFGO_REQUIRE_PG); any other failure to start the cluster fails them.
 // Header-only; include as "tests/support/pg_cluster.h".
 #pragma once
 
@@ -39,6 +39,7 @@ class PgCluster {
   PgCluster() {
     bindir_ = findBinDir();
     if (bindir_.empty()) {
+      binaries_missing_ = true;
       error_ =
           "PostgreSQL server binaries not found (no initdb in $RTFGO_PG_BINDIR or /usr/lib/postgresql/*/bin): "
           "install the Debian package postgresql";
@@ -85,6 +86,8 @@ class PgCluster {
   PgCluster& operator=(const PgCluster&) = delete;
 
   const std::string& error() const { return error_; }
+  // No PostgreSQL server binaries on this machine (the only reason to skip).
+  bool binariesMissing() const { return binaries_missing_; }
   bool running() const { return pid_ > 0; }
 
   // Starts the postmaster (again) on the same data dir and socket; waits until
@@ -257,6 +260,15 @@ class PgCluster {
   gid_t gid_ = 0;
   int port_ = 0;
   pid_t pid_ = -1;
+  bool binaries_missing_ = false;
 };
 
 }  // namespace rtfgo::test
+
+// In a test body: skips when the PostgreSQL binaries are absent, fails when
+// the cluster could not be started for any other reason.
+#define RTFGO_REQUIRE_PG(cluster)                                                      \
+  do {                                                                                 \
+    if ((cluster).binariesMissing()) GTEST_SKIP() << "skipped: " << (cluster).error(); \
+    ASSERT_TRUE((cluster).error().empty()) << (cluster).error();                       \
+  } while (0)
