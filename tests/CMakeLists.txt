@@ -57,7 +57,7 @@ if(TARGET rtfgo_client AND TARGET rtfgo_server_core)
     get_filename_component(name ${src} NAME_WE)
     if(name MATCHES "^client_")
       target_link_libraries(${name} PRIVATE rtfgo::client rtfgo::server $<$<TARGET_EXISTS:rtfgo_stream>:rtfgo_stream>)
-      if(name STREQUAL "client_durable_test")
+      if(name STREQUAL "client_durable_test" OR name STREQUAL "client_durable_postgres_test")
         add_dependencies(${name} rtfgo-server)  # runs the executable
       endif()
       if(name STREQUAL "client_install_test" AND RTFGO_SANITIZE)

@@ -107,8 +107,12 @@ class PgCluster {
     if (pid_ > 0) return true;
     error_.clear();
     const std::string log = root_ + "/postgres.log";
+    // fsync=off: the tests crash processes (rtfgo-server, the postmaster),
+    // never the machine, so a COMMIT that reached the kernel is as durable
+    // as one on the disk - and a disk flush per batch would make the
+    // end-to-end streams several times slower.
     pid_ = spawn({bindir_ + "/postgres", "-D", data_, "-k", socket_dir_, "-p", std::to_string(port_), "-c",
-                  "listen_addresses=", "-c", "max_connections=50"},
+                  "listen_addresses=", "-c", "max_connections=50", "-c", "fsync=off"},
                  log, /*die_with_parent=*/true);
     if (pid_ <= 0) {
       error_ = "cannot start postgres";
