@@ -55,6 +55,11 @@ Options:
                       acknowledges nothing; it reconnects by itself.
                       --store-pool-size N (default 4 connections),
                       --store-connect-timeout-s S (default 5)
+  --store-owner ID    this server's owner id for the store's lease (default the
+                      host name; unique among servers sharing the database):
+                      the lease holder alone writes; another id takes over
+                      once it expires (--store-lease-s, default 10), waiting
+                      at start up to --store-lease-wait-s (default 30)
   --retention-s S     deleted / idle-closed sessions' trajectories stay
                       queryable this long (default 86400)
   --<field> VALUE     any other config field, e.g. --max-sessions 500,
@@ -165,6 +170,9 @@ int main(int argc, char** argv) {
     po.conninfo = config.store;
     po.pool_size = config.store_pool_size;
     po.connect_timeout_s = config.store_connect_timeout_s;
+    po.owner_id = config.store_owner;
+    po.lease_ttl_s = config.store_lease_s;
+    po.lease_wait_s = config.store_lease_wait_s;
     rtfgo::Result<std::unique_ptr<rtfgo::server::PostgresStore>> opened = rtfgo::server::PostgresStore::open(po);
     if (!opened.ok()) {
       logger.log(rtfgo::server::LogLevel::kError, "store_open_failed", "", {{"message", opened.status().message()}});
@@ -175,7 +183,9 @@ int main(int argc, char** argv) {
                {{"backend", "postgres"},
                 {"database", opened.value()->where()},
                 {"schema_version", rtfgo::server::PostgresStore::schemaVersion()},
-                {"pool_size", config.store_pool_size}});
+                {"pool_size", config.store_pool_size},
+                {"owner", opened.value()->ownerId()},
+                {"lease_token", opened.value()->leaseToken()}});
     store = std::move(opened.value());
   } else if (config.data_dir != "none") {
     rtfgo::server::SqliteStoreOptions so;

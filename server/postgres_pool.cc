@@ -27,6 +27,10 @@ Status PostgresStoreOptions::validate() const {
   if (!(connect_timeout_s >= 1.0 && connect_timeout_s <= 600.0)) {
     return bad("postgres store: connect_timeout_s must be in [1, 600] s");
   }
+  if (!(lease_ttl_s >= 1.0 && lease_ttl_s <= 3600.0)) return bad("postgres store: lease_ttl_s must be in [1, 3600] s");
+  if (!(lease_wait_s >= 0.0 && lease_wait_s <= 86400.0)) {
+    return bad("postgres store: lease_wait_s must be in [0, 86400] s");
+  }
   return Status::Ok();
 }
 

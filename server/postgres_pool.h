@@ -28,6 +28,15 @@ struct PostgresStoreOptions {
   // Per connection attempt, s, [1, 600]; libpq counts whole seconds (and at
   // least 2). A value in conninfo itself wins.
   double connect_timeout_s = 5.0;
+  // Ownership (issue 16): only the holder of the database's lease writes to
+  // it. owner_id names this server ("" = the host name); a server started
+  // again under the id that holds the lease takes it over at once (the old
+  // process is taken to be gone; if it is not, the new token fences it off),
+  // any other id only once the lease has expired. Ids must differ between
+  // servers that run at the same time.
+  std::string owner_id;
+  double lease_ttl_s = 10.0;  // a lease not renewed for this long expires, s, [1, 3600]
+  double lease_wait_s = 0.0;  // open() waits this long for another owner's lease to expire, s, [0, 86400]
 
   Status validate() const;
 };

@@ -1,7 +1,10 @@
 #include "server/postgres_store.h"
 
 #include <libpq-fe.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <deque>
@@ -38,7 +41,22 @@ CREATE TABLE batches (
 CREATE INDEX batches_by_session ON batches(session_key);
 CREATE INDEX sessions_by_end ON sessions(ended_utc_ns);
 )sql"},
+    {2, R"sql(
+CREATE TABLE leases (
+  name TEXT PRIMARY KEY,  -- what is owned: 'sessions' = every session of this database
+  owner TEXT NOT NULL,
+  token BIGINT NOT NULL,  -- fencing token: +1 at every acquisition
+  expires_at TIMESTAMPTZ NOT NULL  -- the database's clock: servers' clocks may disagree
+);
+)sql"},
 };
+
+// A std::string that lives as long as the program: Params keeps pointers to
+// its values until exec().
+const std::string& leaseName() {
+  static const std::string name = "sessions";
+  return name;
+}
 
 // Any constant: serializes the migrations of servers opening the same database at once.
 constexpr std::int64_t kMigrationLockId = 0x7274'6667'6f00'0001;  // "rtfgo" 1
@@ -130,15 +148,43 @@ bool int64Column(const PGresult* r, int col) { return PQftype(r, col) == kInt8Oi
 
 int PostgresStore::schemaVersion() { return kMigrations[std::size(kMigrations) - 1].version; }
 
-PostgresStore::PostgresStore(std::unique_ptr<PgPool> pool) : pool_(std::move(pool)) {}
+PostgresStore::PostgresStore(std::unique_ptr<PgPool> pool, const PostgresStoreOptions& options)
+    : pool_(std::move(pool)), lease_ttl_ms_(std::llround(options.lease_ttl_s * 1000.0)) {
+  owner_id_ = options.owner_id;
+  if (owner_id_.empty()) {
+    char host[256] = {0};
+    owner_id_ = ::gethostname(host, sizeof host - 1) == 0 && host[0] != '\0' ? host : "rtfgo-server";
+  }
+}
 
-PostgresStore::~PostgresStore() = default;
+PostgresStore::~PostgresStore() {
+  if (renewer_.joinable()) {
+    {
+      std::lock_guard<std::mutex> lock(renew_mu_);
+      stopping_ = true;
+    }
+    renew_cv_.notify_all();
+    renewer_.join();
+  }
+  if (token_ == 0 || lost_) return;
+  // Released (expired now) so that the next owner need not wait out the TTL;
+  // a failure here (database down) only means that it waits.
+  (void)transaction("release lease", [&](PGconn* c) -> Status {
+    Params p;
+    p.text(leaseName());
+    p.int64(token_);
+    const PgResult r = p.exec(c, "UPDATE leases SET expires_at = '-infinity' WHERE name = $1 AND token = $2");
+    return check(*pool_, c, r, PGRES_COMMAND_OK, "release lease");
+  });
+}
 
 Result<std::unique_ptr<PostgresStore>> PostgresStore::open(const PostgresStoreOptions& options) {
   Result<std::unique_ptr<PgPool>> pool = PgPool::create(options);
   if (!pool.ok()) return pool.status();
-  std::unique_ptr<PostgresStore> store(new PostgresStore(std::move(pool.value())));
+  std::unique_ptr<PostgresStore> store(new PostgresStore(std::move(pool.value()), options));
   if (Status s = store->migrate(); !s.ok()) return s;
+  if (Status s = store->acquireLease(options.lease_wait_s); !s.ok()) return s;
+  store->renewer_ = std::thread([s = store.get()] { s->renewLoop(); });
   return store;
 }
 
@@ -209,10 +255,118 @@ Status PostgresStore::migrate() {
   });
 }
 
+Status PostgresStore::tryAcquireLease(bool* acquired) {
+  *acquired = false;
+  std::string holder;
+  std::int64_t left_ms = 0;
+  Status s = transaction("acquire lease", [&](PGconn* c) -> Status {
+    Params p;
+    p.text(leaseName());
+    p.text(owner_id_);
+    p.int64(lease_ttl_ms_);
+    // Free (no row, expired, released) or held under our own id: taken, the
+    // token incremented either way so that any older holder is fenced off.
+    const PgResult r = p.exec(c,
+                              "INSERT INTO leases AS l (name, owner, token, expires_at) "
+                              "VALUES ($1, $2, 1, clock_timestamp() + make_interval(secs => $3::float8 / 1000)) "
+                              "ON CONFLICT (name) DO UPDATE SET owner = EXCLUDED.owner, token = l.token + 1, "
+                              "expires_at = EXCLUDED.expires_at "
+                              "WHERE l.expires_at <= clock_timestamp() OR l.owner = EXCLUDED.owner "
+                              "RETURNING token");
+    if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "acquire lease"); !e.ok()) return e;
+    if (PQntuples(r.get()) == 1 && int64Column(r.get(), 0)) {
+      token_ = int64At(r.get(), 0, 0);
+      *acquired = true;
+      return Status::Ok();
+    }
+    Params q;
+    q.text(leaseName());
+    const PgResult h = q.exec(c,
+                              "SELECT owner, ceil(extract(epoch FROM expires_at - clock_timestamp()) * 1000)::BIGINT "
+                              "FROM leases WHERE name = $1");
+    if (Status e = check(*pool_, c, h, PGRES_TUPLES_OK, "lease holder"); !e.ok()) return e;
+    if (PQntuples(h.get()) == 1 && int64Column(h.get(), 1)) {
+      holder = bytesAt(h.get(), 0, 0);
+      left_ms = int64At(h.get(), 0, 1);
+    }
+    return Status::Ok();
+  });
+  if (!s.ok()) return s;
+  if (*acquired) return Status::Ok();
+  return Status(StatusCode::kFailedPrecondition, "session store postgres (" + pool_->where() + "): lease held by '" +
+                                                     holder + "' for " + std::to_string(left_ms) + " ms more");
+}
+
+Status PostgresStore::acquireLease(double wait_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
+  for (;;) {
+    bool acquired = false;
+    const Status s = tryAcquireLease(&acquired);
+    if (acquired) return Status::Ok();
+    if (std::chrono::steady_clock::now() >= end) return s;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+}
+
+Status PostgresStore::renewLease() {
+  return transaction("renew lease", [&](PGconn* c) -> Status {
+    Params p;
+    p.text(leaseName());
+    p.int64(token_);
+    p.int64(lease_ttl_ms_);
+    const PgResult r = p.exec(c,
+                              "UPDATE leases SET expires_at = clock_timestamp() + make_interval(secs => $3::float8 / "
+                              "1000) WHERE name = $1 AND token = $2");
+    if (Status e = check(*pool_, c, r, PGRES_COMMAND_OK, "renew lease"); !e.ok()) return e;
+    // Still ours even if it expired meanwhile (the database was down): the
+    // token did not move, so nobody else has written.
+    if (std::atoll(PQcmdTuples(r.get())) != 1) lost_ = true;
+    return Status::Ok();
+  });
+}
+
+void PostgresStore::renewLoop() {
+  const auto period = std::chrono::milliseconds(lease_ttl_ms_ / 3);
+  std::unique_lock<std::mutex> lock(renew_mu_);
+  while (!stopping_ && !lost_) {
+    if (renew_cv_.wait_for(lock, period, [&] { return stopping_; })) break;
+    lock.unlock();
+    (void)renewLease();  // a failure (database down) is retried at the next period
+    lock.lock();
+  }
+}
+
+Status PostgresStore::checkLease(PGconn* c) {
+  Params p;
+  p.text(leaseName());
+  p.int64(token_);
+  // FOR SHARE, not FOR KEY SHARE: the takeover's UPDATE (token, a non-key
+  // column) must wait for this transaction, else it could commit between
+  // this check and our COMMIT and the new owner load a state without our write.
+  const PgResult r = p.exec(c, "SELECT owner FROM leases WHERE name = $1 AND token = $2 FOR SHARE");
+  if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "check lease"); !e.ok()) return e;
+  if (PQntuples(r.get()) == 1) return Status::Ok();
+  lost_ = true;
+  return Status(StatusCode::kFailedPrecondition, "session store postgres (" + pool_->where() + "): lease lost: token " +
+                                                     std::to_string(token_) + " of '" + owner_id_ +
+                                                     "' was taken over; this server no longer writes");
+}
+
+Status PostgresStore::writeTransaction(const char* what, const std::function<Status(PGconn*)>& body) {
+  if (lost_) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "session store postgres (" + pool_->where() + "): lease lost: '" + owner_id_ + "' no longer writes");
+  }
+  return transaction(what, [&](PGconn* c) -> Status {
+    if (Status s = checkLease(c); !s.ok()) return s;
+    return body(c);
+  });
+}
+
 Result<std::int64_t> PostgresStore::createSession(const std::string& vehicle_id, const std::string& spec_json,
                                                   std::int64_t created_utc_ns) {
   std::int64_t key = 0;
-  Status s = transaction("create session", [&](PGconn* c) -> Status {
+  Status s = writeTransaction("create session", [&](PGconn* c) -> Status {
     Params p;
     p.text(vehicle_id);
     p.text(spec_json);
@@ -274,7 +428,7 @@ Status PostgresStore::commitGroup(const std::vector<PendingAppend*>& group) {
     p.bytea(a->batch->payload);
     bytes += a->batch->payload.size();
   }
-  Status s = transaction("append batch", [&](PGconn* c) -> Status {
+  Status s = writeTransaction("append batch", [&](PGconn* c) -> Status {
     const PgResult r = p.exec(c, sql);
     if (Status e = check(*pool_, c, r, PGRES_COMMAND_OK, "append batch"); !e.ok()) return e;
     if (std::atoll(PQcmdTuples(r.get())) != static_cast<long long>(group.size())) {
@@ -291,7 +445,7 @@ Status PostgresStore::commitGroup(const std::vector<PendingAppend*>& group) {
 }
 
 Status PostgresStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {
-  return transaction("mark session ended", [&](PGconn* c) -> Status {
+  return writeTransaction("mark session ended", [&](PGconn* c) -> Status {
     Params p;
     p.int64(key);
     p.int64(ended_utc_ns);
@@ -301,7 +455,7 @@ Status PostgresStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {
 }
 
 Status PostgresStore::eraseSession(std::int64_t key) {
-  return transaction("erase session", [&](PGconn* c) -> Status {
+  return writeTransaction("erase session", [&](PGconn* c) -> Status {
     Params p;
     p.int64(key);
     const PgResult r = p.exec(c, "DELETE FROM sessions WHERE key = $1");  // batches: ON DELETE CASCADE
@@ -360,7 +514,7 @@ Result<std::vector<StoredSession>> PostgresStore::loadAll() {
 
 Result<std::size_t> PostgresStore::pruneEndedBefore(std::int64_t cutoff_utc_ns) {
   std::size_t n = 0;
-  Status s = transaction("prune", [&](PGconn* c) -> Status {
+  Status s = writeTransaction("prune", [&](PGconn* c) -> Status {
     Params p;
     p.int64(cutoff_utc_ns);
     const PgResult r = p.exec(c, "DELETE FROM sessions WHERE ended_utc_ns IS NOT NULL AND ended_utc_ns < $1");

@@ -23,14 +23,28 @@
 // COMMIT whose answer is lost is reported as a failure although it may have
 // been applied: the client then retries the batch and the replay's
 // idempotency check (same seq, same digest) applies it once.
+//
+// Ownership: one server at a time writes to a database - the holder of its
+// lease (table leases: owner id, expiry on the database's clock, fencing
+// token). open() acquires it (waiting up to lease_wait_s for another owner's
+// to expire), a thread renews it every lease_ttl_s / 3, the destructor
+// releases it. Every acquisition increments the token, and every write
+// transaction first locks the lease row (FOR SHARE) and checks that it still
+// carries this store's token: a server that was paused or cut off past its
+// expiry and then taken over cannot write afterwards, however late its
+// statements arrive - the takeover's UPDATE waits for the write transactions
+// that hold the row, and those that come later find the new token and are
+// refused (FailedPrecondition, "lease lost"). Reads do not check the lease.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "server/postgres_pool.h"
@@ -43,7 +57,8 @@ class PostgresStore final : public SessionStore {
   // The schema version this server writes (the last migration's number).
   static int schemaVersion();
 
-  // Connects once (an error names the database), applies the migrations.
+  // Connects once (an error names the database), applies the migrations,
+  // acquires the lease (FailedPrecondition naming the holder if it stays held).
   static Result<std::unique_ptr<PostgresStore>> open(const PostgresStoreOptions& options);
   ~PostgresStore() override;
   PostgresStore(const PostgresStore&) = delete;
@@ -61,6 +76,12 @@ class PostgresStore final : public SessionStore {
   // "host=... port=... dbname=... user=..." (no password), for the logs.
   const std::string& where() const { return pool_->where(); }
   std::size_t connectsMade() const { return pool_->connectsMade(); }
+  const std::string& ownerId() const { return owner_id_; }
+  // This store's fencing token (1 for the first owner, +1 at every takeover).
+  std::int64_t leaseToken() const { return token_; }
+  // False once a write or a renewal found the lease taken over: every write
+  // is refused from then on (a new store must be opened to own it again).
+  bool leaseHeld() const { return !lost_; }
 
  private:
   struct PendingAppend {
@@ -69,13 +90,29 @@ class PostgresStore final : public SessionStore {
     bool done = false;
     Status status;
   };
-  explicit PostgresStore(std::unique_ptr<PgPool> pool);
+  PostgresStore(std::unique_ptr<PgPool> pool, const PostgresStoreOptions& options);
   Status migrate();
+  Status acquireLease(double wait_s);
+  Status tryAcquireLease(bool* acquired);
+  Status renewLease();
+  void renewLoop();
+  // In a write transaction: locks the lease row, refuses when the token moved on.
+  Status checkLease(pg_conn* c);
+  // transaction() with checkLease() first.
+  Status writeTransaction(const char* what, const std::function<Status(pg_conn*)>& body);
   // BEGIN; body(conn); COMMIT on a pooled connection; ROLLBACK when body fails.
   Status transaction(const char* what, const std::function<Status(pg_conn*)>& body, bool repeatable_read = false);
   Status commitGroup(const std::vector<PendingAppend*>& group);
 
   std::unique_ptr<PgPool> pool_;
+  std::string owner_id_;
+  std::int64_t lease_ttl_ms_;
+  std::atomic<std::int64_t> token_{0};
+  std::atomic<bool> lost_{false};
+  std::thread renewer_;
+  std::mutex renew_mu_;
+  std::condition_variable renew_cv_;
+  bool stopping_ = false;
   mutable std::mutex counters_mu_;
   Counters counters_;
   // Group commit (as in SqliteStore): appends waiting for the next

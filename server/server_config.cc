@@ -60,6 +60,9 @@ std::vector<Field> fields(ServerConfig& c) {
           {"store", &c.store},
           {"store_pool_size", &c.store_pool_size},
           {"store_connect_timeout_s", &c.store_connect_timeout_s},
+          {"store_owner", &c.store_owner},
+          {"store_lease_s", &c.store_lease_s},
+          {"store_lease_wait_s", &c.store_lease_wait_s},
           {"retention_s", &c.retention_s}};
 }
 
@@ -132,6 +135,9 @@ Status ServerConfig::validate() const {
     pg.conninfo = store;
     pg.pool_size = store_pool_size;
     pg.connect_timeout_s = store_connect_timeout_s;
+    pg.owner_id = store_owner;
+    pg.lease_ttl_s = store_lease_s;
+    pg.lease_wait_s = store_lease_wait_s;
     if (Status s = pg.validate(); !s.ok()) return bad("store: " + s.message());
   }
   if (!(retention_s >= 0.0 && retention_s <= 3.2e7)) return bad("retention_s must be in [0, 3.2e7] s (about a year)");

@@ -82,6 +82,13 @@ struct ServerConfig {
   std::string store;
   std::size_t store_pool_size = 4;       // PostgreSQL connections at most
   double store_connect_timeout_s = 5.0;  // per PostgreSQL connection attempt, s (whole seconds, >= 2 in libpq)
+  // The PostgreSQL store's lease (server/postgres_store.h, Ownership): this
+  // server's owner id ("" = the host name; unique among servers sharing the
+  // database), the lease's TTL, and how long the start waits for another
+  // owner's lease to expire before giving up (exit 1).
+  std::string store_owner;
+  double store_lease_s = 10.0;
+  double store_lease_wait_s = 30.0;
   // "full": each write fsynced (nothing acknowledged lost, power loss included);
   // "normal": fsync at WAL checkpoints only (a process crash loses nothing, a
   // power loss the last transactions). docs/server.md, Durability.

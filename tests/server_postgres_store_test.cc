@@ -4,6 +4,9 @@
 //  * the store contract, run on both backends (SQLite too, so the two agree):
 //    create / append / end / erase / load / prune, group commit;
 //  * migrations: re-open idempotent, a newer schema refused by name;
+//  * the lease: exclusive while renewed, taken over under the same owner id
+//    at once and under another after its release, the superseded store's
+//    writes refused by the fencing token;
 //  * the database stopped mid-run (fast shutdown and crash): appends fail
 //    with a Status, the service answers 503 with Retry-After, and after the
 //    restart the same store object writes again with nothing acknowledged lost.
@@ -17,6 +20,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <limits>
 #include <memory>
@@ -226,8 +230,9 @@ TEST(PostgresStore, MigrationsAreIdempotentAndANewerSchemaIsRefused) {
   Result<std::unique_ptr<PostgresStore>> third = PostgresStore::open(pgOptions(db));
   ASSERT_TRUE(again.ok()) << again.status().toString();
   ASSERT_TRUE(third.ok()) << third.status().toString();
-  EXPECT_EQ(cluster().psql("SELECT string_agg(version::text, ',' ORDER BY version) FROM schema_version", db),
-            std::to_string(PostgresStore::schemaVersion()));
+  std::string versions;
+  for (int v = 1; v <= PostgresStore::schemaVersion(); ++v) versions += (v > 1 ? "," : "") + std::to_string(v);
+  EXPECT_EQ(cluster().psql("SELECT string_agg(version::text, ',' ORDER BY version) FROM schema_version", db), versions);
   Result<std::vector<StoredSession>> all = third.value()->loadAll();
   ASSERT_TRUE(all.ok());
   ASSERT_EQ(all->size(), 1u);
@@ -244,6 +249,64 @@ TEST(PostgresStore, MigrationsAreIdempotentAndANewerSchemaIsRefused) {
                                           std::to_string(PostgresStore::schemaVersion())),
             std::string::npos)
       << newer.status().message();
+}
+
+// Ownership in one process (the paused-server case with two rtfgo-server
+// processes: tests/server_postgres_lease_test.cc).
+TEST(PostgresStore, LeaseIsExclusiveAndATakeoverFencesTheOldOwner) {
+  REQUIRE_CLUSTER();
+  const std::string db = freshDatabase();
+  auto options = [&](const std::string& owner, double wait_s) {
+    PostgresStoreOptions o = pgOptions(db);
+    o.owner_id = owner;
+    o.lease_ttl_s = 1.0;
+    o.lease_wait_s = wait_s;
+    return o;
+  };
+  Result<std::unique_ptr<PostgresStore>> a = PostgresStore::open(options("a", 0.0));
+  ASSERT_TRUE(a.ok()) << a.status().toString();
+  EXPECT_EQ(a.value()->leaseToken(), 1);
+  EXPECT_EQ(a.value()->ownerId(), "a");
+  const std::int64_t key = a.value()->createSession("v", "{}", 1).value();
+  ASSERT_TRUE(a.value()->appendBatch(key, {1, 0, "a1"}).ok());
+
+  // Another owner while a renews: refused, even after waiting past the TTL.
+  const auto t0 = std::chrono::steady_clock::now();
+  Result<std::unique_ptr<PostgresStore>> b = PostgresStore::open(options("b", 1.5));
+  ASSERT_FALSE(b.ok());
+  EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.5);
+  EXPECT_EQ(b.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(b.status().message().find("lease held by 'a'"), std::string::npos) << b.status().message();
+  EXPECT_TRUE(a.value()->leaseHeld());
+
+  // The same id again (a restart of a whose old process still runs): taken
+  // over at once, the token incremented; the old store's writes are refused.
+  Result<std::unique_ptr<PostgresStore>> a2 = PostgresStore::open(options("a", 0.0));
+  ASSERT_TRUE(a2.ok()) << a2.status().toString();
+  EXPECT_EQ(a2.value()->leaseToken(), 2);
+  const Status late = a.value()->appendBatch(key, {2, 0, "stale"});
+  ASSERT_FALSE(late.ok());
+  EXPECT_EQ(late.code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(late.message().find("lease lost"), std::string::npos) << late.message();
+  EXPECT_FALSE(a.value()->leaseHeld());
+  EXPECT_FALSE(a.value()->createSession("w", "{}", 2).ok());
+  EXPECT_FALSE(a.value()->markEnded(key, 3).ok());
+  ASSERT_TRUE(a2.value()->appendBatch(key, {2, 0, "a2"}).ok());
+  EXPECT_TRUE(a.value()->loadAll().ok()) << "reads do not need the lease";
+
+  // Released when its holder closes: another owner takes it over at once.
+  a2.value().reset();
+  a.value().reset();
+  Result<std::unique_ptr<PostgresStore>> b2 = PostgresStore::open(options("b", 0.0));
+  ASSERT_TRUE(b2.ok()) << b2.status().toString();
+  EXPECT_EQ(b2.value()->leaseToken(), 3);
+  Result<std::vector<StoredSession>> all = b2.value()->loadAll();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 1u);
+  ASSERT_EQ(all.value()[0].batches.size(), 2u);
+  EXPECT_EQ(all.value()[0].batches[0].payload, "a1");
+  EXPECT_EQ(all.value()[0].batches[1].payload, "a2");  // not the fenced "stale"
+  EXPECT_FALSE(all.value()[0].ended_utc_ns.has_value());
 }
 
 // The database goes away under a running store (fast shutdown, then a crash)
