@@ -128,6 +128,16 @@ Result<PGconn*> PgPool::connect() {
   // carries the server's JSON log lines.
   PQsetNoticeProcessor(
       c, [](void*, const char*) {}, nullptr);
+  if (!on_connect_.empty()) {
+    PGresult* r = PQexec(c, on_connect_.c_str());
+    const bool ok = r != nullptr && PQresultStatus(r) == PGRES_COMMAND_OK;
+    PQclear(r);
+    if (!ok) {
+      const Status s = error("connection setup", c);
+      PQfinish(c);
+      return s;
+    }
+  }
   std::lock_guard<std::mutex> lock(mu_);
   ++connects_;
   return c;

@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rtfgo/status.h"
@@ -82,6 +83,9 @@ class PgPool {
   Result<Lease> acquire();
   // Replaces the lease's connection by a new one (the old one is closed).
   Status reconnect(Lease* lease);
+  // A statement run on every new connection before its first use (a failure
+  // fails the connect). Set before the first acquire.
+  void setOnConnect(std::string sql) { on_connect_ = std::move(sql); }
 
   // "host=... port=... dbname=... user=..." for messages.
   const std::string& where() const { return where_; }
@@ -95,6 +99,7 @@ class PgPool {
 
   PostgresStoreOptions options_;
   std::string where_;
+  std::string on_connect_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::vector<pg_conn*> idle_;

@@ -181,6 +181,12 @@ PostgresStore::~PostgresStore() {
 Result<std::unique_ptr<PostgresStore>> PostgresStore::open(const PostgresStoreOptions& options) {
   Result<std::unique_ptr<PgPool>> pool = PgPool::create(options);
   if (!pool.ok()) return pool.status();
+  // A write transaction holds the lease row (FOR SHARE) until it ends: were
+  // its server paused mid-transaction, the takeover would wait for it for
+  // good. The database ends such a transaction (and its connection) once it
+  // has idled for a TTL, so a takeover waits at most that much longer.
+  pool.value()->setOnConnect("SET idle_in_transaction_session_timeout = " +
+                             std::to_string(std::llround(options.lease_ttl_s * 1000.0)));
   std::unique_ptr<PostgresStore> store(new PostgresStore(std::move(pool.value()), options));
   if (Status s = store->migrate(); !s.ok()) return s;
   if (Status s = store->acquireLease(options.lease_wait_s); !s.ok()) return s;
@@ -301,7 +307,7 @@ Status PostgresStore::acquireLease(double wait_s) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
   for (;;) {
     bool acquired = false;
-    const Status s = tryAcquireLease(&acquired);
+    Status s = tryAcquireLease(&acquired);
     if (acquired) return Status::Ok();
     if (std::chrono::steady_clock::now() >= end) return s;
     std::this_thread::sleep_for(std::chrono::milliseconds(200));

@@ -47,7 +47,7 @@ using test::ServerProcess;
 using test::sourceDir;
 
 std::string writeConfig(const std::string& dir) {
-  const std::string path = dir + "/estimator.json";
+  std::string path = dir + "/estimator.json";
   std::ifstream in(sourceDir() + "/config/estimator.json");
   nlohmann::json j = nlohmann::json::parse(in);
   j["max_solve_time_s"] = 10.0;  // no wall-time cap: the replay is deterministic

@@ -158,9 +158,11 @@ TEST_P(StoreContract, ConcurrentAppendsAreAllStoredInFewerCommits) {
   ASSERT_TRUE(st);
   constexpr int kThreads = 8, kPerThread = 50;
   std::vector<std::int64_t> keys;
+  keys.reserve(kThreads);
   for (int t = 0; t < kThreads; ++t) keys.push_back(st->createSession("v" + std::to_string(t), "{}", t).value());
   const std::uint64_t commits_before = st->counters().commits;
   std::vector<std::thread> threads;
+  threads.reserve(kThreads);
   std::atomic<int> failures{0};
   for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
@@ -320,6 +322,7 @@ TEST(PostgresStore, DatabaseDownFailsCleanlyAndReconnectsWithoutReopen) {
   PostgresStore& st = *opened.value();
   constexpr int kThreads = 4;
   std::vector<std::int64_t> keys;
+  keys.reserve(kThreads);
   for (int t = 0; t < kThreads; ++t) keys.push_back(st.createSession("v" + std::to_string(t), "{}", t).value());
 
   // Writers append without pause the whole time and note what was acknowledged.
@@ -327,6 +330,7 @@ TEST(PostgresStore, DatabaseDownFailsCleanlyAndReconnectsWithoutReopen) {
   std::atomic<int> failed{0};
   std::vector<std::set<std::uint64_t>> acked(kThreads);
   std::vector<std::thread> writers;
+  writers.reserve(kThreads);
   for (int t = 0; t < kThreads; ++t) {
     writers.emplace_back([&, t] {
       for (std::uint64_t seq = 1; !stop; ++seq) {

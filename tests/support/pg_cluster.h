@@ -214,6 +214,7 @@ class PgCluster {
     // Everything allocated before the fork: the child of a threaded test
     // calls only async-signal-safe functions until exec.
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     const std::string log_path = log.empty() ? "/dev/null" : log;

@@ -38,6 +38,7 @@ class ServerProcess {
     std::vector<std::string> argv = {bin, "--http-port", std::to_string(port)};
     argv.insert(argv.end(), flags.begin(), flags.end());
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
     int out[2];
