@@ -37,9 +37,9 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
   if (!frame.valid()) {
     frame = LocalFrame(fix.lat_deg, fix.lon_deg, fix.h_m);
     g_w = Eigen::Vector3d(0.0, 0.0, -normalGravity(fix.lat_deg, fix.h_m));
-    init = std::make_unique<Initializer>(options, g_w);
-    smoother = std::make_unique<FixedLagSmoother>(
-        options, options.earth_rotation ? EarthModel::wgs84(frame) : EarthModel::flat(g_w));
+    const EarthModel earth = options.earth_rotation ? EarthModel::wgs84(frame) : EarthModel::flat(g_w);
+    init = std::make_unique<Initializer>(options, g_w, earth.w_ie_w());
+    smoother = std::make_unique<FixedLagSmoother>(options, earth);
   }
   GnssMeasurement m = gnssMeasurement(fix, frame, options, noise_scale.scale(), imu);
   summary.gnss_noise_scale = m.noise_scale;

@@ -176,7 +176,10 @@ std::optional<InitResult> Initializer::addFix(const InitFix& fix, const ImuBuffe
   r.x0.p_w_b = fix.z_w - q_w_b * options_.l_b_ant_m;
   r.x0.v_w = v_w;
   r.x0.b_a.setZero();
-  r.x0.b_g = b_g_count_ > 0 ? Eigen::Vector3d(b_g_sum_ / b_g_count_) : Eigen::Vector3d::Zero();
+  // The static mean is the bias plus the Earth rate seen in the body frame; the
+  // preintegration takes the Earth rate out of every sample (earth_model.h).
+  r.x0.b_g =
+      b_g_count_ > 0 ? Eigen::Vector3d(b_g_sum_ / b_g_count_ - q_w_b.conjugate() * w_ie_w_) : Eigen::Vector3d::Zero();
   r.P0.setZero();
   r.P0.block<3, 3>(0, 0) = fix.cov_w_m2;
   // Tilt from the mean specific force is off by |a|/g while accelerating: 0.05 rad

@@ -32,7 +32,10 @@ struct InitResult {
 
 class Initializer {
  public:
-  Initializer(const EstimatorOptions& options, const Eigen::Vector3d& g_w) : options_(options), g_w_(g_w) {}
+  // w_ie_w: the Earth rate in the world frame (EarthModel::w_ie_w(); zero for
+  // the flat model). A parked gyro reads its bias plus the Earth rate.
+  Initializer(const EstimatorOptions& options, const Eigen::Vector3d& g_w, const Eigen::Vector3d& w_ie_w)
+      : options_(options), g_w_(g_w), w_ie_w_(w_ie_w) {}
   void reset() {
     fixes_.clear();
     b_g_pending_sum_.setZero();
@@ -47,6 +50,7 @@ class Initializer {
  private:
   EstimatorOptions options_;
   Eigen::Vector3d g_w_;
+  Eigen::Vector3d w_ie_w_;
   std::deque<InitFix> fixes_;
   // Gyro means over quiet IMU stretches: pending until the next fix confirms (by a
   // displacement within its noise) that the vehicle really stood still.

@@ -163,18 +163,32 @@ bool FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool 
   return true;
 }
 
+namespace {
+
+// The mean of a Gauss-Markov bias decays by phi over the interval (the bias
+// factor's own phi; 1 for the random walk, which leaves the biases as they are).
+void decayBiases(double phi, NavState* x) {
+  x->b_a *= phi;
+  x->b_g *= phi;
+}
+
+}  // namespace
+
 NavState FixedLagSmoother::predictState(const Preintegration& pre) const {
   const NavState& i = nodes_.back()->x_cache;
-  return pre.predict(i, earth_.gravityOver(i.p_w_b, i.v_w, pre.dt_s()), earth_.w_ie_w());
+  NavState j = pre.predict(i, earth_.gravityOver(i.p_w_b, i.v_w, pre.dt_s()), earth_.w_ie_w());
+  decayBiases(BiasRandomWalkFactor(pre.dt_s(), options_.imu).phi(), &j);
+  return j;
 }
 
 void FixedLagSmoother::predict(const std::shared_ptr<const Preintegration>& pre, NavState* x, Matrix15d* P) const {
   const Node& i = *nodes_.back();
   const Eigen::Vector3d g_w = earth_.gravityOver(i.x_cache.p_w_b, i.x_cache.v_w, pre->dt_s());
   *x = pre->predict(i.x_cache, g_w, earth_.w_ie_w());
+  BiasRandomWalkFactor bias(pre->dt_s(), options_.imu);
+  decayBiases(bias.phi(), x);
   // Linearized covariance recursion through the factors (see header).
   ImuFactor imu(pre, g_w, earth_.w_ie_w());
-  BiasRandomWalkFactor bias(pre->dt_s(), options_.imu);
   double pose_j[kPoseSize], sb_j[kSpeedBiasSize];
   x->toBlocks(pose_j, sb_j);
   Matrix15d A, B;

@@ -83,6 +83,11 @@ Status applyImuDatasheet(const std::map<std::string, double>& datasheet, Estimat
   if ((gyro_bi || accel_bi) && !tau) {
     return Status(StatusCode::kInvalidArgument, "imu_datasheet: a bias instability needs its bias_correlation_time_s");
   }
+  if (tau && !gyro_bi && !accel_bi) {
+    return Status(StatusCode::kInvalidArgument,
+                  "imu_datasheet: bias_correlation_time_s belongs to a bias instability (gyro_bias_instability_degph "
+                  "or accel_bias_instability_ug); for a Gauss-Markov bias model set imu.bias_tau_s");
+  }
   // 1 deg/sqrt(h) = (pi/180) rad / sqrt(3600 s) = (pi/180)/60 rad/s/sqrt(Hz).
   if (arw) n.gyro_white_radps_sqrthz = *arw * kDegToRad / 60.0;
   if (rate_density) n.gyro_white_radps_sqrthz = *rate_density * kDegToRad;

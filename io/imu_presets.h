@@ -17,11 +17,12 @@
 //   accel_bias_instability_ug       bias instability B, ug     /  with either): bias random walk = B sqrt(2/tau)
 //   gyro_turn_on_bias_degph         turn-on bias sigma, deg/h          -> gyro bias prior, rad/s
 //   accel_turn_on_bias_mg           turn-on bias sigma, mg             -> accel bias prior, m/s^2
-// The estimator's bias is a random walk: a first-order Gauss-Markov bias of
-// steady-state sigma B and correlation time tau is driven by white noise of
-// density B sqrt(2/tau), so the random walk of that density has the same drift
-// for t << tau (the datasheet's B is taken as the Gauss-Markov sigma, as the
-// KF-GINS configs do; the Allan floor of such a process is ~0.6 B).
+// The bias instability becomes a random-walk density: a first-order
+// Gauss-Markov bias of steady-state sigma B and correlation time tau is driven
+// by white noise of density B sqrt(2/tau), so the random walk of that density
+// has the same drift for t << tau (the datasheet's B is taken as the
+// Gauss-Markov sigma, as the KF-GINS configs do). imu.bias_tau_s = tau would
+// model the Gauss-Markov process itself (estimator/factors/bias_factor.h).
 //
 // Order: the preset first, then imu_datasheet, then every other key of the
 // config (an explicit "imu" block or "max_propagation_s" overrides the preset).

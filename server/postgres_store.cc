@@ -469,6 +469,78 @@ Status PostgresStore::eraseSession(std::int64_t key) {
   });
 }
 
+namespace {
+
+// Rows of (session_key, seq, receive_utc_ns, payload) appended to the session
+// of each row's key (`index`: key -> position in `out`).
+Status appendBatchRows(const PgPool& pool, const PGresult* r, const std::map<std::int64_t, std::size_t>& index,
+                       std::vector<StoredSession>* out) {
+  if (PQnfields(r) != 4 || !int64Column(r, 0) || !int64Column(r, 1) || !int64Column(r, 2)) {
+    return Status(StatusCode::kIoError, "session store postgres (" + pool.where() + "): batches: bad columns");
+  }
+  for (int i = 0; i < PQntuples(r); ++i) {
+    const auto it = index.find(int64At(r, i, 0));
+    if (it == index.end()) continue;  // cannot happen with the foreign key; tolerated
+    StoredBatch b;
+    const std::int64_t seq = int64At(r, i, 1);
+    std::memcpy(&b.seq, &seq, sizeof b.seq);
+    b.receive_utc_ns = int64At(r, i, 2);
+    b.payload = bytesAt(r, i, 3);
+    (*out)[it->second].batches.push_back(std::move(b));
+  }
+  return Status::Ok();
+}
+
+// Rows of (key, vehicle_id, spec_json, created_utc_ns, ended_utc_ns), batches empty.
+Status appendSessionRows(const PgPool& pool, const PGresult* r, std::map<std::int64_t, std::size_t>* index,
+                         std::vector<StoredSession>* out) {
+  if (PQnfields(r) != 5 || !int64Column(r, 0) || !int64Column(r, 3) || !int64Column(r, 4)) {
+    return Status(StatusCode::kIoError, "session store postgres (" + pool.where() + "): sessions: bad columns");
+  }
+  for (int i = 0; i < PQntuples(r); ++i) {
+    StoredSession st;
+    st.key = int64At(r, i, 0);
+    st.vehicle_id = bytesAt(r, i, 1);
+    st.spec_json = bytesAt(r, i, 2);
+    st.created_utc_ns = int64At(r, i, 3);
+    if (!PQgetisnull(r, i, 4)) st.ended_utc_ns = int64At(r, i, 4);
+    (*index)[st.key] = out->size();
+    out->push_back(std::move(st));
+  }
+  return Status::Ok();
+}
+
+constexpr const char* kSessionColumns = "SELECT key, vehicle_id, spec_json, created_utc_ns, ended_utc_ns FROM sessions";
+
+}  // namespace
+
+Result<StoredSession> PostgresStore::loadSession(std::int64_t key) {
+  std::vector<StoredSession> out;
+  Status s = transaction(
+      "load session",
+      [&](PGconn* c) -> Status {
+        out.clear();
+        std::map<std::int64_t, std::size_t> index;
+        Params p;
+        p.int64(key);
+        const PgResult ss = p.exec(c, std::string(kSessionColumns) + " WHERE key = $1");
+        if (Status e = check(*pool_, c, ss, PGRES_TUPLES_OK, "load session"); !e.ok()) return e;
+        if (Status e = appendSessionRows(*pool_, ss.get(), &index, &out); !e.ok()) return e;
+        if (out.empty()) return Status::Ok();
+        const PgResult bs = p.exec(
+            c, "SELECT session_key, seq, receive_utc_ns, payload FROM batches WHERE session_key = $1 ORDER BY id");
+        if (Status e = check(*pool_, c, bs, PGRES_TUPLES_OK, "load session batches"); !e.ok()) return e;
+        return appendBatchRows(*pool_, bs.get(), index, &out);
+      },
+      /*repeatable_read=*/true);
+  if (!s.ok()) return s;
+  if (out.empty()) {
+    return Status(StatusCode::kNotFound,
+                  "session store postgres (" + pool_->where() + "): no session " + std::to_string(key));
+  }
+  return std::move(out.front());
+}
+
 Result<std::vector<StoredSession>> PostgresStore::loadAll() {
   std::vector<StoredSession> out;
   // One snapshot for both tables: no batch of a session the first query missed.
@@ -478,40 +550,17 @@ Result<std::vector<StoredSession>> PostgresStore::loadAll() {
         out.clear();
         std::map<std::int64_t, std::size_t> index;  // key -> position in out
         const Params none;
-        const PgResult ss =
-            none.exec(c, "SELECT key, vehicle_id, spec_json, created_utc_ns, ended_utc_ns FROM sessions ORDER BY key");
+        const PgResult ss = none.exec(c, std::string(kSessionColumns) + " ORDER BY key");
         if (Status e = check(*pool_, c, ss, PGRES_TUPLES_OK, "load sessions"); !e.ok()) return e;
-        const PGresult* r = ss.get();
-        if (PQnfields(r) != 5 || !int64Column(r, 0) || !int64Column(r, 3) || !int64Column(r, 4)) {
-          return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): sessions: bad columns");
-        }
-        for (int i = 0; i < PQntuples(r); ++i) {
-          StoredSession st;
-          st.key = int64At(r, i, 0);
-          st.vehicle_id = bytesAt(r, i, 1);
-          st.spec_json = bytesAt(r, i, 2);
-          st.created_utc_ns = int64At(r, i, 3);
-          if (!PQgetisnull(r, i, 4)) st.ended_utc_ns = int64At(r, i, 4);
-          index[st.key] = out.size();
-          out.push_back(std::move(st));
-        }
-        const PgResult bs = none.exec(c, "SELECT session_key, seq, receive_utc_ns, payload FROM batches ORDER BY id");
+        if (Status e = appendSessionRows(*pool_, ss.get(), &index, &out); !e.ok()) return e;
+        // Only the open sessions' batches: an ended one's are read by loadSession
+        // when its trajectory is first asked for.
+        const PgResult bs = none.exec(c,
+                                      "SELECT b.session_key, b.seq, b.receive_utc_ns, b.payload FROM batches b "
+                                      "JOIN sessions s ON s.key = b.session_key WHERE s.ended_utc_ns IS NULL "
+                                      "ORDER BY b.id");
         if (Status e = check(*pool_, c, bs, PGRES_TUPLES_OK, "load batches"); !e.ok()) return e;
-        r = bs.get();
-        if (PQnfields(r) != 4 || !int64Column(r, 0) || !int64Column(r, 1) || !int64Column(r, 2)) {
-          return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): batches: bad columns");
-        }
-        for (int i = 0; i < PQntuples(r); ++i) {
-          const auto it = index.find(int64At(r, i, 0));
-          if (it == index.end()) continue;  // cannot happen with the foreign key; tolerated
-          StoredBatch b;
-          const std::int64_t seq = int64At(r, i, 1);
-          std::memcpy(&b.seq, &seq, sizeof b.seq);
-          b.receive_utc_ns = int64At(r, i, 2);
-          b.payload = bytesAt(r, i, 3);
-          out[it->second].batches.push_back(std::move(b));
-        }
-        return Status::Ok();
+        return appendBatchRows(*pool_, bs.get(), index, &out);
       },
       /*repeatable_read=*/true);
   if (!s.ok()) return s;

@@ -70,6 +70,7 @@ class PostgresStore final : public SessionStore {
   Status markEnded(std::int64_t key, std::int64_t ended_utc_ns) override;
   Status eraseSession(std::int64_t key) override;
   Result<std::vector<StoredSession>> loadAll() override;
+  Result<StoredSession> loadSession(std::int64_t key) override;
   Result<std::size_t> pruneEndedBefore(std::int64_t cutoff_utc_ns) override;
   Counters counters() const override;
 

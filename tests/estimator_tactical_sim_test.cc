@@ -40,11 +40,12 @@ struct OutageResult {
 
 // Real-time (current) horizontal error over the outages, on the 1 Hz grid; the
 // first second of each outage is the last fix's own epoch and is left out.
-OutageResult runOutages(const sim::SimData& d, bool earth_rotation) {
+OutageResult runOutages(const sim::SimData& d, bool earth_rotation, double bias_tau_s = 0.0) {
   EstimatorOptions o = tacticalPreset();  // the defaults and the preset, with the dataset's facts
   o.l_b_ant_m = d.options.l_b_ant;
   o.R_v_b = d.R_v_b;
   o.earth_rotation = earth_rotation;
+  o.imu.bias_tau_s = bias_tau_s;
   o.max_solve_time_s = 10.0;  // no wall-clock cap: the result must not depend on the machine
   OutageResult r;
   auto est = Estimator::create(o);
@@ -127,6 +128,60 @@ TEST(EstimatorTactical, UrbanDriveOutagesAreBridgedWithinTwoMetres) { expectBrid
 // The first outage, 90 s after a cold start, comes before the horizontal gyro
 // bias is learnt (its error is then about the bias itself).
 TEST(EstimatorTactical, FigureEightOutagesStayWithinMetres) { expectBridged(sim::Motion::kFigureEight, 4.0); }
+
+// The Gauss-Markov bias model (imu.bias_tau_s) through the whole estimator:
+// with a correlation time far beyond the run it is the random walk; with 300 s,
+// a bias that in truth does not decay is pulled towards zero between fixes (a
+// model error that can cost a reset), and the outages must still be bridged.
+TEST(EstimatorTactical, GaussMarkovBiasModelRunsThroughTheOutages) {
+  sim::SimOptions so = tacticalDrive(sim::Motion::kUrbanDrive);
+  so.seed = 1;
+  const sim::SimData d = sim::simulate(so);
+  const OutageResult rw = runOutages(d, true);
+  const OutageResult long_gm = runOutages(d, true, 1e6);
+  const OutageResult gm = runOutages(d, true, 300.0);
+  std::printf("urban-drive seed 1: random walk %.3f m, Gauss-Markov tau 1e6 s %.3f m, tau 300 s %.3f m\n", rw.rmse_h_m,
+              long_gm.rmse_h_m, gm.rmse_h_m);
+  EXPECT_NEAR(long_gm.rmse_h_m, rw.rmse_h_m, 0.02 * rw.rmse_h_m);
+  EXPECT_EQ(long_gm.resets, rw.resets);
+  EXPECT_GT(gm.outage_epochs, 150);
+  EXPECT_LT(gm.rmse_h_m, 3.0);
+}
+
+// A parked gyro reads its bias plus the Earth rate (15 deg/h, three times the
+// tactical preset's turn-on sigma): the cold start must take the Earth rate out
+// of the static mean, or the tight bias prior holds a bias 15 deg/h off.
+TEST(EstimatorTactical, ColdStartGyroBiasIsNetOfTheEarthRate) {
+  sim::SimOptions so = tacticalDrive(sim::Motion::kUrbanDrive);
+  so.duration_s = 30.0;
+  so.outages_s.clear();
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    SCOPED_TRACE(seed);
+    so.seed = seed;
+    const sim::SimData d = sim::simulate(so);
+    EstimatorOptions o = tacticalPreset();
+    o.l_b_ant_m = d.options.l_b_ant;
+    o.R_v_b = d.R_v_b;
+    o.max_solve_time_s = 10.0;
+    auto est = Estimator::create(o);
+    ASSERT_TRUE(est.ok());
+    std::size_t g = 0;
+    double first_err_radps = -1.0;
+    for (const ImuSample& s : d.imu) {
+      ASSERT_TRUE(est.value()->addImu(s).ok());
+      for (; g < d.gnss.size() && d.gnss[g].t_ns <= s.t_ns; ++g) ASSERT_TRUE(est.value()->addGnss(d.gnss[g]).ok());
+      const Estimate e = est.value()->current(s.t_ns);
+      if (e.status == EstimateStatus::kFused && first_err_radps < 0.0) {
+        first_err_radps = (e.b_g - d.truthAt(s.t_ns).b_g).norm();
+      }
+    }
+    std::printf("seed %d: gyro bias error at the first fused state %.2f deg/h (Earth rate 15.04 deg/h)\n",
+                static_cast<int>(seed), first_err_radps / kDegToRad * 3600.0);
+    ASSERT_GE(first_err_radps, 0.0);
+    // The static mean over the 5 s stop has ~2.7 deg/h of ARW noise per axis.
+    EXPECT_LT(first_err_radps / kDegToRad * 3600.0, 8.0);
+  }
+}
 
 }  // namespace
 }  // namespace rtfgo

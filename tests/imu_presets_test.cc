@@ -109,6 +109,7 @@ TEST(ImuDatasheet, BadEntriesAreRefusedNamingTheKey) {
       {R"({"imu_datasheet": {"gyro_arw_deg_sqrth": -0.1}})", "imu_datasheet.gyro_arw_deg_sqrth"},
       {R"({"imu_datasheet": {"gyro_arw_deg_sqrth": "0.1"}})", "imu_datasheet.gyro_arw_deg_sqrth"},
       {R"({"imu_datasheet": {"gyro_bias_instability_degph": 1}})", "bias_correlation_time_s"},
+      {R"({"imu_datasheet": {"bias_correlation_time_s": 300}})", "imu.bias_tau_s"},
       {R"({"imu_datasheet": {"gyro_arw_deg_sqrth": 0.1, "gyro_noise_density_degps_sqrthz": 0.01}})", "not both"},
       {R"({"imu_datasheet": [0.1]})", "imu_datasheet"},
   };

@@ -37,7 +37,7 @@ std::optional<double> firstInit(double speed_mps, double drift_mps, int seconds)
   std::mt19937 rng(3);
   const ImuBuffer imu = quietImu(seconds + 1.0, &rng);
   EstimatorOptions o;
-  Initializer init(o, kG_w);
+  Initializer init(o, kG_w, Eigen::Vector3d::Zero());
   std::normal_distribution<double> n(0.0, 0.05);  // small white part; the rest is correlated
   for (int k = 1; k <= seconds; ++k) {
     InitFix f;
@@ -85,7 +85,7 @@ TEST(Initializer, ABlunderAmongTheFirstFixesDoesNotStartTheSession) {
   std::mt19937 rng(5);
   const ImuBuffer imu = quietImu(12.0, &rng);
   EstimatorOptions o;
-  Initializer init(o, kG_w);
+  Initializer init(o, kG_w, Eigen::Vector3d::Zero());
   const Eigen::Matrix3d cov = Eigen::Vector3d(4.0, 4.0, 25.0).asDiagonal();
   for (int k = 1; k <= 3; ++k) {
     InitFix f;
@@ -121,7 +121,7 @@ TEST(Initializer, AHighLeverageBlunderIsLeftOutOfTheStart) {
   std::mt19937 rng(7);
   const ImuBuffer imu = quietImu(12.0, &rng);
   EstimatorOptions o;
-  Initializer init(o, kG_w);
+  Initializer init(o, kG_w, Eigen::Vector3d::Zero());
   const Eigen::Matrix3d cov = Eigen::Vector3d(8.0, 8.0, 50.0).asDiagonal();
   std::optional<InitResult> r;
   for (int k = 0; k <= 4; ++k) {

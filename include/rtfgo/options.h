@@ -19,8 +19,8 @@ struct ImuNoise {
   double accel_bias_rw_mps3_sqrthz = 1.0e-4;   // accel bias random walk, m/s^3/sqrt(Hz)
   double gyro_bias_prior_radps = 3.5e-3;       // turn-on gyro bias sigma, rad/s
   double accel_bias_prior_mps2 = 0.05;         // turn-on accel bias sigma, m/s^2
-  double bias_tau_s =
-      0.0;  // Gauss-Markov correlation time of both biases (the *_bias_rw densities drive it), s; 0 = random walk
+  // Gauss-Markov correlation time of both biases (the *_bias_rw densities drive it), s; 0 = random walk
+  double bias_tau_s = 0.0;
 };
 
 enum class RobustLoss { kNone, kHuber, kCauchy };

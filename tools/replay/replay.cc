@@ -35,14 +35,16 @@ Result<EstimatorOptions> buildOptions(const ReplayConfig& c, const io::DatasetIn
     if (!loaded.ok()) return loaded.status();
     o = loaded.value();
   }
+  // The preset goes over the config file (which lists every key) and under the
+  // explicit overrides and flags.
+  if (!c.imu_preset.empty()) {
+    const Status st = io::applyImuPreset(c.imu_preset, &o);
+    if (!st.ok()) return st;
+  }
   if (!c.config_overrides_json.empty()) {
     Result<EstimatorOptions> over = io::parseEstimatorOptions(c.config_overrides_json, o);
     if (!over.ok()) return over.status();
     o = over.value();
-  }
-  if (!c.imu_preset.empty()) {
-    const Status st = io::applyImuPreset(c.imu_preset, &o);
-    if (!st.ok()) return st;
   }
   // Dataset facts: lever arms, IMU frame, and (on request) its noise figures.
   const std::optional<Eigen::Vector3d> l_ant = namedPoint(c.antenna_point, info);
