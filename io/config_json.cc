@@ -3,9 +3,10 @@
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
-#include <vector>
+#include <string>
 
 #include "io/csv_util.h"
+#include "rtfgo/options_registry.h"
 
 namespace rtfgo::io {
 
@@ -13,87 +14,33 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
-enum class Kind { kReal, kInt, kBool, kLoss, kVec3, kMat3 };
-
-struct Binding {
-  const char* key;  // "imu.<field>" for the nested IMU noise
-  Kind kind;
-  void* field;
+// Today's writer has emitted the batch-refine and robust-window keys after
+// gnss_noise_scale_max (where they were first bound), not in header order;
+// kept so that the JSON a server hands out stays byte-identical. Every other
+// key is written in registry (= header) order.
+constexpr const char* kWrittenAfterNoiseScaleMax[] = {
+    "batch_refine_cauchy_scale", "batch_refine_min_scale_m", "robust_window_s",
+    "robust_window_trigger",     "robust_window_hold_s",     "robust_window_min_scale_m",
 };
 
-// Every field of EstimatorOptions, in header order (keep in sync with
-// include/rtfgo/options.h; tests/config_json_test.cc checks the round trip).
-std::vector<Binding> bindings(EstimatorOptions& o) {
-  return {
-      {"imu.gyro_white_radps_sqrthz", Kind::kReal, &o.imu.gyro_white_radps_sqrthz},
-      {"imu.accel_white_mps2_sqrthz", Kind::kReal, &o.imu.accel_white_mps2_sqrthz},
-      {"imu.gyro_bias_rw_radps2_sqrthz", Kind::kReal, &o.imu.gyro_bias_rw_radps2_sqrthz},
-      {"imu.accel_bias_rw_mps3_sqrthz", Kind::kReal, &o.imu.accel_bias_rw_mps3_sqrthz},
-      {"imu.gyro_bias_prior_radps", Kind::kReal, &o.imu.gyro_bias_prior_radps},
-      {"imu.accel_bias_prior_mps2", Kind::kReal, &o.imu.accel_bias_prior_mps2},
-      {"l_b_ant_m", Kind::kVec3, &o.l_b_ant_m},
-      {"l_b_out_m", Kind::kVec3, &o.l_b_out_m},
-      {"R_v_b", Kind::kMat3, &o.R_v_b},
-      {"earth_rotation", Kind::kBool, &o.earth_rotation},
-      {"estimate_lever_arm", Kind::kBool, &o.estimate_lever_arm},
-      {"lever_arm_sigma_m", Kind::kReal, &o.lever_arm_sigma_m},
-      {"time_offset_s", Kind::kReal, &o.time_offset_s},
-      {"estimate_time_offset", Kind::kBool, &o.estimate_time_offset},
-      {"time_offset_sigma_s", Kind::kReal, &o.time_offset_sigma_s},
-      {"time_offset_rw_s_sqrts", Kind::kReal, &o.time_offset_rw_s_sqrts},
-      {"gnss_cov_scale", Kind::kReal, &o.gnss_cov_scale},
-      {"gnss_min_sigma_m", Kind::kReal, &o.gnss_min_sigma_m},
-      {"gnss_loss", Kind::kLoss, &o.gnss_loss},
-      {"gnss_loss_scale", Kind::kReal, &o.gnss_loss_scale},
-      {"gnss_chi2_gate", Kind::kReal, &o.gnss_chi2_gate},
-      {"gnss_gate_max_consecutive", Kind::kInt, &o.gnss_gate_max_consecutive},
-      {"gnss_step_gate", Kind::kReal, &o.gnss_step_gate},
-      {"gnss_reanchor_step_gate", Kind::kReal, &o.gnss_reanchor_step_gate},
-      {"gnss_step_sigma_h_m", Kind::kReal, &o.gnss_step_sigma_h_m},
-      {"gnss_step_sigma_u_m", Kind::kReal, &o.gnss_step_sigma_u_m},
-      {"gnss_noise_scale_time_s", Kind::kReal, &o.gnss_noise_scale_time_s},
-      {"gnss_noise_scale_max", Kind::kReal, &o.gnss_noise_scale_max},
-      {"batch_refine_cauchy_scale", Kind::kReal, &o.batch_refine_cauchy_scale},
-      {"batch_refine_min_scale_m", Kind::kReal, &o.batch_refine_min_scale_m},
-      {"robust_window_s", Kind::kReal, &o.robust_window_s},
-      {"robust_window_trigger", Kind::kReal, &o.robust_window_trigger},
-      {"robust_window_hold_s", Kind::kReal, &o.robust_window_hold_s},
-      {"robust_window_min_scale_m", Kind::kReal, &o.robust_window_min_scale_m},
-      {"gnss_noise_scale_correlation", Kind::kBool, &o.gnss_noise_scale_correlation},
-      {"gnss_velocity", Kind::kBool, &o.gnss_velocity},
-      {"gnss_velocity_cov_scale", Kind::kReal, &o.gnss_velocity_cov_scale},
-      {"zupt", Kind::kBool, &o.zupt},
-      {"zupt_sigma_mps", Kind::kReal, &o.zupt_sigma_mps},
-      {"stationary_gyro_radps", Kind::kReal, &o.stationary_gyro_radps},
-      {"stationary_accel_mps2", Kind::kReal, &o.stationary_accel_mps2},
-      {"nhc", Kind::kBool, &o.nhc},
-      {"nhc_sigma_mps", Kind::kReal, &o.nhc_sigma_mps},
-      {"nhc_mount_calibration", Kind::kBool, &o.nhc_mount_calibration},
-      {"nhc_mount_time_constant_s", Kind::kReal, &o.nhc_mount_time_constant_s},
-      {"l_b_nhc_m", Kind::kVec3, &o.l_b_nhc_m},
-      {"nhc_point_calibration", Kind::kBool, &o.nhc_point_calibration},
-      {"lag_s", Kind::kReal, &o.lag_s},
-      {"smoothing_latency", Kind::kInt, &o.smoothing_latency},
-      {"max_node_interval_s", Kind::kReal, &o.max_node_interval_s},
-      {"max_iterations", Kind::kInt, &o.max_iterations},
-      {"chain_solver", Kind::kBool, &o.chain_solver},
-      {"solver_function_tolerance", Kind::kReal, &o.solver_function_tolerance},
-      {"max_solve_time_s", Kind::kReal, &o.max_solve_time_s},
-      {"reintegrate_bias_threshold", Kind::kReal, &o.reintegrate_bias_threshold},
-      {"max_propagation_s", Kind::kReal, &o.max_propagation_s},
-      {"max_imu_gap_s", Kind::kReal, &o.max_imu_gap_s},
-      {"init_min_speed_mps", Kind::kReal, &o.init_min_speed_mps},
-      {"init_min_fixes", Kind::kInt, &o.init_min_fixes},
-      {"init_yaw_sigma_rad", Kind::kReal, &o.init_yaw_sigma_rad},
-      {"init_static_s", Kind::kReal, &o.init_static_s},
-      {"nis_reset_threshold", Kind::kReal, &o.nis_reset_threshold},
-      {"nis_reset_epochs", Kind::kInt, &o.nis_reset_epochs},
-      {"reanchor_outage_s", Kind::kReal, &o.reanchor_outage_s},
-      {"output_consider_gnss_error", Kind::kBool, &o.output_consider_gnss_error},
-      {"gnss_consensus_window_s", Kind::kReal, &o.gnss_consensus_window_s},
-      {"gnss_consensus_min_fixes", Kind::kInt, &o.gnss_consensus_min_fixes},
-      {"gnss_consensus_min_span_s", Kind::kReal, &o.gnss_consensus_min_span_s},
-  };
+bool writtenLate(const char* key) {
+  for (const char* k : kWrittenAfterNoiseScaleMax) {
+    if (std::string(k) == key) return true;
+  }
+  return false;
+}
+
+// "imu" for "imu.gyro_white_radps_sqrthz", "" for a top-level key.
+std::string groupOf(const std::string& key) {
+  const std::size_t dot = key.find('.');
+  return dot == std::string::npos ? std::string() : key.substr(0, dot);
+}
+
+bool isGroup(const std::string& name) {
+  for (const OptionField& f : estimatorOptionFields()) {
+    if (groupOf(f.key) == name) return true;
+  }
+  return false;
 }
 
 Status typeError(const std::string& key, const char* expected) {
@@ -132,25 +79,26 @@ bool readFiniteArray3(const json& j, Eigen::Vector3d* out) {
   return true;
 }
 
-Status assign(const Binding& b, const std::string& key, const json& j) {
-  switch (b.kind) {
-    case Kind::kReal: {
-      const bool is_lag = (key == "lag_s");
-      if (!readReal(j, is_lag, static_cast<double*>(b.field))) {
+Status assign(const OptionField& f, const json& j, EstimatorOptions* o) {
+  const std::string key = f.key;
+  switch (f.kind) {
+    case OptionKind::kReal: {
+      const bool is_lag = (key == "lag_s");  // null = inf = batch, the spelling of "no lag"
+      if (!readReal(j, is_lag, &f.realRef(*o))) {
         return typeError(key, is_lag ? "a number, \"inf\" or null" : "a number or \"inf\"");
       }
       return Status::Ok();
     }
-    case Kind::kInt: {
+    case OptionKind::kInt: {
       long long v = 0;
       if (j.is_number_integer() || j.is_number_unsigned()) {
-        if (j.is_number_unsigned() && j.get<unsigned long long>() > static_cast<unsigned long long>(
-                                                                          std::numeric_limits<int>::max())) {
+        if (j.is_number_unsigned() &&
+            j.get<unsigned long long>() > static_cast<unsigned long long>(std::numeric_limits<int>::max())) {
           return typeError(key, "an integer in the int range");
         }
         v = j.is_number_unsigned() ? static_cast<long long>(j.get<unsigned long long>()) : j.get<long long>();
-      } else if (j.is_number_float() && std::isfinite(j.get<double>()) && j.get<double>() == std::floor(j.get<double>()) &&
-                 std::fabs(j.get<double>()) < 2.2e9) {
+      } else if (j.is_number_float() && std::isfinite(j.get<double>()) &&
+                 j.get<double>() == std::floor(j.get<double>()) && std::fabs(j.get<double>()) < 2.2e9) {
         v = static_cast<long long>(j.get<double>());
       } else {
         return typeError(key, "an integer");
@@ -158,27 +106,22 @@ Status assign(const Binding& b, const std::string& key, const json& j) {
       if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) {
         return typeError(key, "an integer in the int range");
       }
-      *static_cast<int*>(b.field) = static_cast<int>(v);
+      o->*f.integer = static_cast<int>(v);
       return Status::Ok();
     }
-    case Kind::kBool:
+    case OptionKind::kBool:
       if (!j.is_boolean()) return typeError(key, "true or false");
-      *static_cast<bool*>(b.field) = j.get<bool>();
+      o->*f.flag = j.get<bool>();
       return Status::Ok();
-    case Kind::kLoss: {
-      if (!j.is_string()) return typeError(key, "\"none\", \"huber\" or \"cauchy\"");
-      const std::string& s = j.get_ref<const std::string&>();
-      RobustLoss* l = static_cast<RobustLoss*>(b.field);
-      if (s == "none") *l = RobustLoss::kNone;
-      else if (s == "huber") *l = RobustLoss::kHuber;
-      else if (s == "cauchy") *l = RobustLoss::kCauchy;
-      else return typeError(key, "\"none\", \"huber\" or \"cauchy\"");
+    case OptionKind::kLoss:
+      if (!j.is_string() || !parseRobustLoss(j.get_ref<const std::string&>(), &(o->*f.loss))) {
+        return typeError(key, "\"none\", \"huber\" or \"cauchy\"");
+      }
       return Status::Ok();
-    }
-    case Kind::kVec3:
-      if (!readFiniteArray3(j, static_cast<Eigen::Vector3d*>(b.field))) return typeError(key, "an array of 3 numbers");
+    case OptionKind::kVec3:
+      if (!readFiniteArray3(j, &(o->*f.vec3))) return typeError(key, "an array of 3 numbers");
       return Status::Ok();
-    case Kind::kMat3: {
+    case OptionKind::kMat3: {
       if (!j.is_array() || j.size() != 3) return typeError(key, "3 rows of 3 numbers");
       Eigen::Matrix3d m;
       for (int r = 0; r < 3; ++r) {
@@ -186,18 +129,18 @@ Status assign(const Binding& b, const std::string& key, const json& j) {
         if (!readFiniteArray3(j[r], &row)) return typeError(key, "3 rows of 3 numbers");
         m.row(r) = row.transpose();
       }
-      *static_cast<Eigen::Matrix3d*>(b.field) = m;
+      o->*f.mat3 = m;
       return Status::Ok();
     }
   }
-  return Status(StatusCode::kInternal, "unhandled binding kind");
+  return Status(StatusCode::kInternal, "unhandled option kind");
 }
 
-const Binding* lookup(const std::vector<Binding>& bs, const std::string& key) {
-  for (const Binding& b : bs) {
-    if (key == b.key) return &b;
-  }
-  return nullptr;
+// Looks the key up (registered and not a comment) and assigns the value.
+Status assignKey(const std::string& key, const json& j, EstimatorOptions* o) {
+  const OptionField* f = findOptionField(key);
+  if (f == nullptr) return Status(StatusCode::kInvalidArgument, "unknown config key '" + key + "'");
+  return assign(*f, j, o);
 }
 
 json realToJson(double v) {
@@ -206,30 +149,39 @@ json realToJson(double v) {
   return v > 0 ? "inf" : "-inf";
 }
 
-json toJson(const Binding& b) {
-  switch (b.kind) {
-    case Kind::kReal: return realToJson(*static_cast<const double*>(b.field));
-    case Kind::kInt: return *static_cast<const int*>(b.field);
-    case Kind::kBool: return *static_cast<const bool*>(b.field);
-    case Kind::kLoss:
-      switch (*static_cast<const RobustLoss*>(b.field)) {
-        case RobustLoss::kNone: return "none";
-        case RobustLoss::kHuber: return "huber";
-        case RobustLoss::kCauchy: return "cauchy";
-      }
-      return "invalid";
-    case Kind::kVec3: {
-      const Eigen::Vector3d& v = *static_cast<const Eigen::Vector3d*>(b.field);
+json toJson(const OptionField& f, const EstimatorOptions& o) {
+  switch (f.kind) {
+    case OptionKind::kReal: return realToJson(f.realValue(o));
+    case OptionKind::kInt: return o.*f.integer;
+    case OptionKind::kBool: return o.*f.flag;
+    case OptionKind::kLoss: return robustLossName(o.*f.loss);
+    case OptionKind::kVec3: {
+      const Eigen::Vector3d& v = o.*f.vec3;
       return json::array({realToJson(v.x()), realToJson(v.y()), realToJson(v.z())});
     }
-    case Kind::kMat3: {
-      const Eigen::Matrix3d& m = *static_cast<const Eigen::Matrix3d*>(b.field);
+    case OptionKind::kMat3: {
+      const Eigen::Matrix3d& m = o.*f.mat3;
       json rows = json::array();
-      for (int r = 0; r < 3; ++r) rows.push_back(json::array({realToJson(m(r, 0)), realToJson(m(r, 1)), realToJson(m(r, 2))}));
+      for (int r = 0; r < 3; ++r) {
+        rows.push_back(json::array({realToJson(m(r, 0)), realToJson(m(r, 1)), realToJson(m(r, 2))}));
+      }
       return rows;
     }
   }
   return nullptr;
+}
+
+// Puts the field under its group ("imu": {...}, created where its first field
+// falls) or at the top level.
+void emit(const OptionField& f, const EstimatorOptions& o, json* root) {
+  const std::string key = f.key;
+  const std::string group = groupOf(key);
+  if (group.empty()) {
+    (*root)[key] = toJson(f, o);
+    return;
+  }
+  if (!root->contains(group)) (*root)[group] = json::object();
+  (*root)[group][key.substr(group.size() + 1)] = toJson(f, o);
 }
 
 // Objects one key per line (2-space indent); arrays on one line: "[1.0, 0.0, 0.0]".
@@ -261,25 +213,22 @@ Result<EstimatorOptions> parseEstimatorOptions(const std::string& json_text, con
   }
   if (!root.is_object()) return Status(StatusCode::kParseError, "config must be a JSON object");
   EstimatorOptions o = base;
-  const std::vector<Binding> bs = bindings(o);
   for (auto it = root.begin(); it != root.end(); ++it) {
     const std::string& key = it.key();
     if (!key.empty() && key[0] == '_') continue;  // comment
-    if (key == "imu") {
-      if (!it.value().is_object()) return typeError("imu", "an object");
+    if (isGroup(key)) {
+      if (!it.value().is_object()) return typeError(key, "an object");
       for (auto jt = it.value().begin(); jt != it.value().end(); ++jt) {
         if (!jt.key().empty() && jt.key()[0] == '_') continue;
-        const std::string full = "imu." + jt.key();
-        const Binding* b = lookup(bs, full);
-        if (b == nullptr) return Status(StatusCode::kInvalidArgument, "unknown config key '" + full + "'");
-        const Status st = assign(*b, full, jt.value());
+        const Status st = assignKey(key + "." + jt.key(), jt.value(), &o);
         if (!st.ok()) return st;
       }
       continue;
     }
-    const Binding* b = key.find('.') == std::string::npos ? lookup(bs, key) : nullptr;
-    if (b == nullptr) return Status(StatusCode::kInvalidArgument, "unknown config key '" + key + "'");
-    const Status st = assign(*b, key, it.value());
+    // Dotted keys exist only nested: {"imu.gyro_white_radps_sqrthz": ...} is unknown.
+    const Status st = key.find('.') == std::string::npos
+                          ? assignKey(key, it.value(), &o)
+                          : Status(StatusCode::kInvalidArgument, "unknown config key '" + key + "'");
     if (!st.ok()) return st;
   }
   const Status valid = o.validate();
@@ -297,20 +246,21 @@ Result<EstimatorOptions> loadEstimatorOptions(const std::string& path, const Est
 }
 
 std::string estimatorOptionsToJson(const EstimatorOptions& options) {
-  EstimatorOptions copy = options;
-  const std::vector<Binding> bs = bindings(copy);
   json root = json::object();
-  json imu = json::object();
-  for (const Binding& b : bs) {
-    const std::string key = b.key;
-    if (key.rfind("imu.", 0) == 0) {
-      imu[key.substr(4)] = toJson(b);
-      if (!root.contains("imu")) root["imu"] = json::object();  // keep "imu" first
-    } else {
-      root[key] = toJson(b);
+  for (const OptionField& f : estimatorOptionFields()) {
+    if (writtenLate(f.key)) continue;
+    emit(f, options, &root);
+    if (std::string(f.key) == "gnss_noise_scale_max") {
+      for (const char* late : kWrittenAfterNoiseScaleMax) {
+        if (const OptionField* lf = findOptionField(late)) emit(*lf, options, &root);
+      }
     }
   }
-  root["imu"] = imu;
+  // A late key whose anchor left the registry is still written (at the end).
+  for (const char* late : kWrittenAfterNoiseScaleMax) {
+    const OptionField* lf = findOptionField(late);
+    if (lf != nullptr && !root.contains(late)) emit(*lf, options, &root);
+  }
   return dumpReadable(root, 0) + "\n";
 }
 

@@ -1,6 +1,8 @@
 // Options of the estimator: in-class defaults, units on every field, one
 // validate(). Parsed from config/estimator.json in one place (rtfgo::io,
-// config_json.cc) and printed at start-up with toString().
+// config_json.cc) and printed at start-up with toString(). Reading, writing,
+// printing and validate() all walk one table of the fields (key, unit, range):
+// rtfgo/options_registry.h.
 #pragma once
 
 #include <Eigen/Core>
