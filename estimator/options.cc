@@ -1,7 +1,7 @@
 // EstimatorOptions::validate() and toString() (plain text; JSON lives in
 // rtfgo::io, io/config_json.cc). Both walk the field registry
 // (estimator/options_registry.cc), so a field cannot be printed but left
-// unchecked.
+// unchecked; the rules that relate two fields follow the table walk.
 #include "rtfgo/options.h"
 
 #include <Eigen/LU>
@@ -99,6 +99,19 @@ std::string unitSuffix(const OptionField& f, const char* gap) {
   return f.unit[0] == '\0' ? std::string() : gap + (std::string("[") + f.unit + "]");
 }
 
+// Rules that relate fields; each message names every field involved with its unit.
+void crossFieldErrors(const EstimatorOptions& o, std::vector<std::string>* errors) {
+  // The consensus needs its fixes to span min_span_s inside a window of
+  // window_s; a longer span can never be met and silently disables it. "On"
+  // as the estimator decides it (estimator_impl.h): a window and a fixed lag.
+  const bool consensus_on = o.gnss_consensus_window_s > 0.0 && std::isfinite(o.lag_s);
+  if (consensus_on && o.gnss_consensus_min_span_s > o.gnss_consensus_window_s) {
+    errors->push_back("gnss_consensus_min_span_s (" + num(o.gnss_consensus_min_span_s) +
+                      " s) exceeds gnss_consensus_window_s (" + num(o.gnss_consensus_window_s) +
+                      " s): the consensus could never form (set the span <= the window, or the window 0 = off)");
+  }
+}
+
 }  // namespace
 
 Status EstimatorOptions::validate() const {
@@ -107,6 +120,7 @@ Status EstimatorOptions::validate() const {
     const std::string why = rangeError(f, *this);
     if (!why.empty()) errors.push_back(std::string(f.key) + " " + why + unitSuffix(f, " "));
   }
+  crossFieldErrors(*this, &errors);
   if (errors.empty()) return Status::Ok();
   std::string msg = "invalid EstimatorOptions: ";
   for (std::size_t i = 0; i < errors.size(); ++i) {

@@ -2,8 +2,8 @@
 // drives validate(), toString() and the JSON binding. Checked here for every
 // registered field: a different valid value round-trips through JSON, a value
 // just outside the registered range is refused naming the field and its unit,
-// the range's own edge is accepted, and unknown keys are refused. Plus that
-// the keys are config/estimator.json's, in order, and the JSON written is unchanged.
+// the range's own edge is accepted, and unknown keys are refused. Plus the
+// cross-field rules and that the keys are config/estimator.json's, in order.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -179,6 +179,27 @@ TEST(OptionsRegistry, UnknownKeysAreRefused) {
     EXPECT_NE(r.status().message().find("unknown config key '" + key + "x'"), std::string::npos)
         << text << " -> " << r.status().message();
   }
+}
+
+TEST(OptionsRegistry, ConsensusSpanMustFitItsWindow) {
+  EstimatorOptions o;
+  o.gnss_consensus_window_s = 10.0;
+  o.gnss_consensus_min_span_s = 12.0;
+  const Status st = o.validate();
+  ASSERT_EQ(st.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("gnss_consensus_min_span_s (12 s)"), std::string::npos) << st.message();
+  EXPECT_NE(st.message().find("gnss_consensus_window_s (10 s)"), std::string::npos) << st.message();
+  EXPECT_EQ(
+      io::parseEstimatorOptions(R"({"gnss_consensus_window_s": 10, "gnss_consensus_min_span_s": 12})").status().code(),
+      StatusCode::kInvalidArgument);
+  o.gnss_consensus_min_span_s = 10.0;  // equal: a span the window can hold
+  EXPECT_TRUE(o.validate().ok()) << o.validate().message();
+  o.gnss_consensus_min_span_s = 12.0;
+  o.gnss_consensus_window_s = 0.0;  // consensus off: the span is not used
+  EXPECT_TRUE(o.validate().ok()) << o.validate().message();
+  o.gnss_consensus_window_s = 10.0;
+  o.lag_s = kInf;  // batch: no consensus (estimator_impl.h), the span is not used
+  EXPECT_TRUE(o.validate().ok()) << o.validate().message();
 }
 
 // The keys are those of config/estimator.json, in the file's order.
