@@ -14,10 +14,10 @@ namespace {
 
 using json = nlohmann::ordered_json;
 
-// Today's writer has emitted the batch-refine and robust-window keys after
-// gnss_noise_scale_max (where they were first bound), not in header order;
-// kept so that the JSON a server hands out stays byte-identical. Every other
-// key is written in registry (= header) order.
+// The writer puts the batch-refine and robust-window keys after
+// gnss_noise_scale_max, not in header order: clients and tools diff the JSON a
+// server hands out, so its layout is pinned (tests/data/options_written_defaults.json).
+// Every other key is written in registry (= header) order.
 constexpr const char* kWrittenAfterNoiseScaleMax[] = {
     "batch_refine_cauchy_scale", "batch_refine_min_scale_m", "robust_window_s",
     "robust_window_trigger",     "robust_window_hold_s",     "robust_window_min_scale_m",

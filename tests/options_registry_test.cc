@@ -3,10 +3,12 @@
 // registered field: a different valid value round-trips through JSON, a value
 // just outside the registered range is refused naming the field and its unit,
 // the range's own edge is accepted, and unknown keys are refused. Plus the
-// cross-field rules and that the keys are config/estimator.json's, in order.
+// cross-field rules, and that the keys are config/estimator.json's and
+// config/README.md's table rows, in order.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -220,6 +222,32 @@ TEST(OptionsRegistry, KeysAreTheShippedConfigsInOrder) {
   std::vector<std::string> registry_keys;
   for (const OptionField& f : estimatorOptionFields()) registry_keys.push_back(f.key);
   EXPECT_EQ(file_keys, registry_keys);
+}
+
+// config/README.md documents every field: its table has one row per registry
+// key, in registry order, and no row for a key the registry does not know.
+TEST(OptionsRegistry, ConfigReadmeDocumentsEveryField) {
+  const std::string path = test::sourceDir() + "/config/README.md";
+  std::ifstream in(path);
+  if (!in.good()) GTEST_SKIP() << path << " not found (set RTFGO_SOURCE_DIR)";
+  std::vector<std::string> documented;
+  std::string line;
+  while (std::getline(in, line)) {
+    // A field row: "| `key` | default | unit | valid | meaning |".
+    if (line.rfind("| `", 0) != 0) continue;
+    const std::size_t end = line.find('`', 3);
+    if (end != std::string::npos) documented.push_back(line.substr(3, end - 3));
+  }
+  std::vector<std::string> registry_keys;
+  for (const OptionField& f : estimatorOptionFields()) registry_keys.push_back(f.key);
+  for (const std::string& key : registry_keys) {
+    EXPECT_NE(std::find(documented.begin(), documented.end(), key), documented.end())
+        << key << " has no row in config/README.md";
+  }
+  for (const std::string& key : documented) {
+    EXPECT_NE(findOptionField(key), nullptr) << "config/README.md documents '" << key << "', which is no field";
+  }
+  EXPECT_EQ(documented, registry_keys) << "config/README.md's rows are not in registry (header) order";
 }
 
 // The JSON written for the defaults, byte for byte as before the registry
