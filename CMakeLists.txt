@@ -63,10 +63,10 @@ add_subdirectory(estimator)
 add_subdirectory(io)
 # Accuracy metrics (availability, RMSE, A(theta)).
 add_subdirectory(eval)
-# Command-line tools over the core (rtfgo-replay).
-if(EXISTS ${PROJECT_SOURCE_DIR}/tools/replay/main.cc)
-  add_subdirectory(tools)
-endif()
+# Command-line tools over the core (rtfgo-replay, rtfgo-experiments, plots).
+add_subdirectory(tools)
+# The DDS wire layer shared by the server, the client library and the tools.
+add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(client)
 

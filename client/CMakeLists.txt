@@ -6,9 +6,6 @@
 # Ceres / DDS header.
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
-if(NOT TARGET rtfgo_dds_wire)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/proto ${PROJECT_BINARY_DIR}/proto)
-endif()
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
@@ -56,6 +53,4 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rtfgoConfig.cmake ${CMAKE_CURRENT_BINA
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rtfgo COMPONENT rtfgo_client)
 
 # rtfgo-stream (tools/stream): dataset streaming over the client.
-if(EXISTS ${PROJECT_SOURCE_DIR}/tools/stream/CMakeLists.txt)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/tools/stream ${CMAKE_CURRENT_BINARY_DIR}/stream)
-endif()
+add_subdirectory(${PROJECT_SOURCE_DIR}/tools/stream ${CMAKE_CURRENT_BINARY_DIR}/stream)

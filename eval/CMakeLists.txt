@@ -1,8 +1,5 @@
 # rtfgo::eval - accuracy metrics against truth (the BASELINES.md method).
 file(GLOB RTFGO_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-if(NOT RTFGO_EVAL_SOURCES)
-  return()  # folder not populated yet
-endif()
 add_library(rtfgo_eval ${RTFGO_EVAL_SOURCES})
 add_library(rtfgo::eval ALIAS rtfgo_eval)
 target_include_directories(rtfgo_eval PUBLIC ${PROJECT_SOURCE_DIR})

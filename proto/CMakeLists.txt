@@ -2,7 +2,7 @@
 # the client library and the tools - the C types generated from rtfgo.idl, the
 # topic names and QoS of proto/README.md, the embedded loopback-only Cyclone
 # config and participant creation with it, and rtfgo <-> IDL conversions.
-# Included (once) by server/CMakeLists.txt and client/CMakeLists.txt. Needs only
+# Added by the top-level CMakeLists.txt before server/ and client/. Needs only
 # the public headers (no rtfgo library): the client links it into a shared library.
 find_package(CycloneDDS REQUIRED)
 

@@ -6,37 +6,19 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 find_package(Threads REQUIRED)
 
-set(RTFGO_SERVER_CORE_SOURCES
+# DDS through the shared wire layer (proto/CMakeLists.txt: IDL types, QoS, the
+# embedded loopback-only config).
+add_library(rtfgo_server_core
   server_config.cc session.cc worker_pool.cc session_manager.cc metrics.cc service.cc service_ingest.cc
-  service_recovery.cc batch_codec.cc sqlite_store.cc)
-foreach(opt json_codec.cc json_codec_parse.cc json_limits.cc http_request_checks.cc http_connection.cc http_server.cc)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${opt})
-    list(APPEND RTFGO_SERVER_CORE_SOURCES ${opt})
-  endif()
-endforeach()
-
-# DDS: the shared wire layer (proto/CMakeLists.txt: IDL types, QoS, the
-# embedded loopback-only config) - also used by the client and the tools.
-set(RTFGO_SERVER_DDS OFF)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dds_adapter.cc)
-  if(NOT TARGET rtfgo_dds_wire)
-    add_subdirectory(${PROJECT_SOURCE_DIR}/proto ${PROJECT_BINARY_DIR}/proto)
-  endif()
-  list(APPEND RTFGO_SERVER_CORE_SOURCES dds_adapter.cc)
-  set(RTFGO_SERVER_DDS ON)
-endif()
-
-add_library(rtfgo_server_core ${RTFGO_SERVER_CORE_SOURCES})
+  service_recovery.cc batch_codec.cc sqlite_store.cc json_codec.cc json_codec_parse.cc json_limits.cc
+  http_request_checks.cc http_connection.cc http_server.cc dds_adapter.cc)
 add_library(rtfgo::server ALIAS rtfgo_server_core)
 target_include_directories(rtfgo_server_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_server_core
-  PUBLIC rtfgo::estimator rtfgo::io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads
+  PUBLIC rtfgo::estimator rtfgo::io rtfgo::dds_wire nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads
   PRIVATE PkgConfig::SQLITE3 rtfgo_warnings)
-if(RTFGO_SERVER_DDS)
-  target_link_libraries(rtfgo_server_core PUBLIC rtfgo::dds_wire)
-  add_dependencies(rtfgo_server_core rtfgo_dds_idl_generate)
-  target_compile_definitions(rtfgo_server_core PUBLIC RTFGO_HAVE_DDS=1)
-endif()
+add_dependencies(rtfgo_server_core rtfgo_dds_idl_generate)
+target_compile_definitions(rtfgo_server_core PUBLIC RTFGO_HAVE_DDS=1)
 
 add_executable(rtfgo-server main.cc)
 target_link_libraries(rtfgo-server PRIVATE rtfgo::server rtfgo_warnings)
@@ -44,6 +26,6 @@ target_link_libraries(rtfgo-server PRIVATE rtfgo::server rtfgo_warnings)
 # rtfgo-load (tools/load): the load tester; it spawns this server in-process
 # and needs the simulator (rtfgo_sim, defined later in tests/; resolved at
 # generate time) and the DDS wire layer.
-if(RTFGO_BUILD_TESTS AND RTFGO_SERVER_DDS AND EXISTS ${PROJECT_SOURCE_DIR}/tools/load/CMakeLists.txt)
+if(RTFGO_BUILD_TESTS)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tools/load ${CMAKE_CURRENT_BINARY_DIR}/load)
 endif()

@@ -23,8 +23,7 @@ foreach(src ${RTFGO_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::sim
-    $<$<TARGET_EXISTS:rtfgo_replay>:rtfgo_replay>
+  target_link_libraries(${name} PRIVATE rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::sim rtfgo::replay
     Ceres::ceres PkgConfig::GEOGRAPHICLIB nlohmann_json::nlohmann_json
     GTest::gtest GTest::gtest_main rtfgo_warnings)
   # Label "threads": the server, client and load tests (worker pools, DDS
@@ -40,41 +39,37 @@ foreach(src ${RTFGO_TEST_SOURCES})
 endforeach()
 
 # Server tests (tests/server_*_test.cc) also link the server library (server/).
-if(TARGET rtfgo_server_core)
-  foreach(src ${RTFGO_TEST_SOURCES})
-    get_filename_component(name ${src} NAME_WE)
-    if(name MATCHES "^server_")
-      target_link_libraries(${name} PRIVATE rtfgo::server)
-      add_dependencies(${name} rtfgo-server)  # server_sigterm_test runs the executable
-    endif()
-  endforeach()
-endif()
+foreach(src ${RTFGO_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^server_")
+    target_link_libraries(${name} PRIVATE rtfgo::server)
+    add_dependencies(${name} rtfgo-server)  # server_sigterm_test runs the executable
+  endif()
+endforeach()
 
 # Client tests (tests/client_*_test.cc) also link the client (client/), the
 # streaming library (tools/stream) and the server they run in-process.
-if(TARGET rtfgo_client AND TARGET rtfgo_server_core)
-  foreach(src ${RTFGO_TEST_SOURCES})
-    get_filename_component(name ${src} NAME_WE)
-    if(name MATCHES "^client_")
-      target_link_libraries(${name} PRIVATE rtfgo::client rtfgo::server $<$<TARGET_EXISTS:rtfgo_stream>:rtfgo_stream>)
-      if(name STREQUAL "client_durable_test")
-        add_dependencies(${name} rtfgo-server)  # runs the executable
-      endif()
-      if(name STREQUAL "client_install_test" AND RTFGO_SANITIZE)
-        target_compile_definitions(${name} PRIVATE RTFGO_TEST_SANITIZERS="${rtfgo_sanitizers}")
-      endif()
+foreach(src ${RTFGO_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^client_")
+    target_link_libraries(${name} PRIVATE rtfgo::client rtfgo::server rtfgo::stream)
+    if(name STREQUAL "client_durable_test")
+      add_dependencies(${name} rtfgo-server)  # runs the executable
     endif()
-  endforeach()
-endif()
+    if(name STREQUAL "client_install_test" AND RTFGO_SANITIZE)
+      target_compile_definitions(${name} PRIVATE RTFGO_TEST_SANITIZERS="${rtfgo_sanitizers}")
+    endif()
+  endif()
+endforeach()
 
 # Plot and experiment-runner tests (tests/plot_*_test.cc, tests/experiments_*_test.cc,
 # tests/plot_test.cc, tests/experiments_test.cc) link tools/plot and tools/experiments.
 foreach(src ${RTFGO_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  if(name MATCHES "^plot_" AND TARGET rtfgo_plot)
+  if(name MATCHES "^plot_")
     target_link_libraries(${name} PRIVATE rtfgo::plot)
   endif()
-  if(name MATCHES "^experiments_" AND TARGET rtfgo_experiments)
+  if(name MATCHES "^experiments_")
     target_link_libraries(${name} PRIVATE rtfgo::experiments rtfgo::plot)
   endif()
 endforeach()

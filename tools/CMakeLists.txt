@@ -9,6 +9,4 @@ target_link_libraries(rtfgo-replay PRIVATE rtfgo::replay nlohmann_json::nlohmann
 
 # Plotting (gnuplot PNG) and the experiment runner (rtfgo-experiments).
 add_subdirectory(plot)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/experiments/CMakeLists.txt)
-  add_subdirectory(experiments)
-endif()
+add_subdirectory(experiments)

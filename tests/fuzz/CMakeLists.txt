@@ -2,10 +2,7 @@
 # fuzz_<name>, with its seed corpus in corpus/<name>/; .ci/fuzz runs each for a
 # bounded time. The code under test is instrumented through rtfgo_warnings
 # (top-level CMakeLists.txt); -fsanitize=fuzzer here adds libFuzzer's main.
-set(RTFGO_FUZZ_TARGETS nmea rtklib_pos imu_csv config_json)
-if(TARGET rtfgo_server_core)
-  list(APPEND RTFGO_FUZZ_TARGETS json_codec)
-endif()
+set(RTFGO_FUZZ_TARGETS nmea rtklib_pos imu_csv config_json json_codec)
 
 add_custom_target(rtfgo-fuzz)
 foreach(name ${RTFGO_FUZZ_TARGETS})

@@ -8,7 +8,5 @@ target_link_libraries(rtfgo_stream
   PUBLIC rtfgo::client rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::plot
   PRIVATE nlohmann_json::nlohmann_json rtfgo_warnings)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
-  add_executable(rtfgo-stream main.cc)
-  target_link_libraries(rtfgo-stream PRIVATE rtfgo::stream nlohmann_json::nlohmann_json rtfgo_warnings)
-endif()
+add_executable(rtfgo-stream main.cc)
+target_link_libraries(rtfgo-stream PRIVATE rtfgo::stream nlohmann_json::nlohmann_json rtfgo_warnings)
