@@ -1,6 +1,6 @@
 # rtfgo_client (rtfgo::client): the C++ client of rtfgo-server over HTTP and
 # DDS (issue 4). A SHARED library: its private dependencies (cpp-httplib,
-# Cyclone DDS, nlohmann_json, rtfgo::types, rtfgo::dds_wire) stay inside it, so
+# Cyclone DDS, nlohmann_json, rtfgo::common, rtfgo::dds_wire) stay inside it, so
 # the installed package needs only Eigen (the public value types). The public
 # headers (rtfgo/client.h, rtfgo/buffered_sender.h) pull in no httplib / JSON /
 # Ceres / DDS header.
@@ -17,16 +17,11 @@ set_target_properties(rtfgo_client PROPERTIES EXPORT_NAME client
 target_include_directories(rtfgo_client
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR})
-# rtfgo_types whole: Status::toString & co. are the client's API too
-# (LINK_LIBRARY needs CMake 3.24; older ones get status.cc compiled in).
-if(CMAKE_VERSION VERSION_GREATER_EQUAL 3.24)
-  target_link_libraries(rtfgo_client PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,rtfgo_types>")
-else()
-  target_sources(rtfgo_client PRIVATE ${PROJECT_SOURCE_DIR}/estimator/status.cc)
-endif()
+# rtfgo::common's objects are linked in whole: Status::toString & co. are the
+# client's API too.
 target_link_libraries(rtfgo_client
   PUBLIC Eigen3::Eigen
-  PRIVATE rtfgo::dds_wire nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads rtfgo_warnings)
+  PRIVATE rtfgo::common rtfgo::dds_wire nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads rtfgo_warnings)
 add_dependencies(rtfgo_client rtfgo_dds_idl_generate)
 
 # The README's example, compiled so it cannot rot (links rtfgo::client only).

@@ -4,15 +4,17 @@ file(GLOB RTFGO_ESTIMATOR_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/math/*.cc
   ${CMAKE_CURRENT_SOURCE_DIR}/factors/*.cc)
-# rtfgo::types: Status and the enum names of the public headers (status.cc) -
-# no Ceres, so the client library needs only this. PIC: linked into the shared
-# client library.
+# rtfgo::common: what the core and the client library both define - Status and
+# the names of the public headers' enums (status.cc); no Ceres, JSON or DDS.
+# An OBJECT library: its objects go into each target that links it directly
+# (rtfgo_estimator; the shared rtfgo_client, whose API they are too), so
+# status.cc is compiled once. PIC for the shared client library.
 list(REMOVE_ITEM RTFGO_ESTIMATOR_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/status.cc)
-add_library(rtfgo_types STATIC status.cc)
-add_library(rtfgo::types ALIAS rtfgo_types)
-target_include_directories(rtfgo_types PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
-target_link_libraries(rtfgo_types PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:rtfgo_warnings>)
-set_target_properties(rtfgo_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
+add_library(rtfgo_common OBJECT status.cc)
+add_library(rtfgo::common ALIAS rtfgo_common)
+target_include_directories(rtfgo_common PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+target_link_libraries(rtfgo_common PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:rtfgo_warnings>)
+set_target_properties(rtfgo_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(rtfgo_estimator ${RTFGO_ESTIMATOR_SOURCES})
 add_library(rtfgo::estimator ALIAS rtfgo_estimator)
@@ -20,5 +22,5 @@ target_include_directories(rtfgo_estimator
   PUBLIC ${PROJECT_SOURCE_DIR}/include
   PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_estimator
-  PUBLIC rtfgo::types Eigen3::Eigen
+  PUBLIC rtfgo::common Eigen3::Eigen
   PRIVATE Ceres::ceres PkgConfig::GEOGRAPHICLIB rtfgo_warnings)
