@@ -1,13 +1,5 @@
 #include "proto/dds_wire.h"
 
-#include <net/if.h>
-#include <sched.h>
-#include <sys/ioctl.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
-#include <cstring>
-
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -287,20 +279,6 @@ Estimate fromDds(const rtfgo_dds_Estimate& m) {
   e.integrity.protection_h_m = m.protection_h_m;
   e.integrity.protection_v_m = m.protection_v_m;
   return e;
-}
-
-bool enterPrivateNetworkNamespace() {
-  if (unshare(CLONE_NEWNET) != 0) return false;
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  if (fd < 0) return false;
-  ifreq ifr;
-  std::memset(&ifr, 0, sizeof ifr);
-  std::strncpy(ifr.ifr_name, "lo", IFNAMSIZ - 1);
-  bool ok = ioctl(fd, SIOCGIFFLAGS, &ifr) == 0;
-  ifr.ifr_flags = static_cast<short>(ifr.ifr_flags | IFF_UP | IFF_RUNNING);
-  ok = ok && ioctl(fd, SIOCSIFFLAGS, &ifr) == 0;
-  close(fd);
-  return ok;
 }
 
 }  // namespace rtfgo::dds_wire

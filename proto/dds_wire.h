@@ -101,13 +101,6 @@ bool parseEstimateKind(const char* s, EstimateKind* out);
 const char* statusName(EstimateStatus s);
 const char* kindName(EstimateKind k);
 
-// Moves the calling process into a fresh network namespace holding only `lo`,
-// brought up: no packet can leave the host (DDS tests, rtfgo-load). Call it
-// before any thread exists. False if not permitted (no CAP_SYS_ADMIN / user
-// namespaces) or `lo` cannot be raised; the process is then unchanged or
-// isolated without a usable loopback, as the caller reports.
-bool enterPrivateNetworkNamespace();
-
 // Takes every sample available on `reader` (in loaned chunks) and calls f(sample)
 // or f(sample, info) for each valid one while it is on loan: copy what you keep.
 // Returns the number of valid samples taken.

@@ -23,7 +23,7 @@ foreach(src ${RTFGO_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::sim rtfgo::replay
+  target_link_libraries(${name} PRIVATE rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::sim rtfgo::replay rtfgo::netns
     Ceres::ceres PkgConfig::GEOGRAPHICLIB nlohmann_json::nlohmann_json
     GTest::gtest GTest::gtest_main rtfgo_warnings)
   # Label "threads": the server, client and load tests (worker pools, DDS

@@ -1,3 +1,10 @@
+# The network sandbox of the test programs (tools/common/netns.h): the DDS tests
+# and rtfgo-load; no shipped library links it.
+add_library(rtfgo_netns common/netns.cc)
+add_library(rtfgo::netns ALIAS rtfgo_netns)
+target_include_directories(rtfgo_netns PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rtfgo_netns PRIVATE rtfgo_warnings)
+
 # The replay engine is a library so tests and benchmarks run it in-process.
 add_library(rtfgo_replay replay/replay.cc)
 add_library(rtfgo::replay ALIAS rtfgo_replay)

@@ -13,7 +13,7 @@ target_link_libraries(rtfgo_load
   PRIVATE rtfgo_warnings)
 
 add_executable(rtfgo-load main.cc)
-target_link_libraries(rtfgo-load PRIVATE rtfgo::load rtfgo_warnings)
+target_link_libraries(rtfgo-load PRIVATE rtfgo::load rtfgo::netns rtfgo_warnings)
 
 # tests/load_*_test.cc run the rtfgo-load executable: build it with them
 # (the test targets are defined later, in tests/; hence the deferred call).

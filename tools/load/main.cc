@@ -15,7 +15,7 @@
 #include <iostream>
 #include <string>
 
-#include "proto/dds_wire.h"
+#include "tools/common/netns.h"
 #include "tools/load/load.h"
 
 namespace {
@@ -190,7 +190,8 @@ int main(int argc, char** argv) {
   }
   // A spawned DDS server and its clients talk inside a private network
   // namespace when the kernel lets us (first, before any thread starts).
-  if (c.transport == Transport::kDds && c.url.empty() && netns) c.isolated = rtfgo::dds_wire::enterPrivateNetworkNamespace();
+  if (c.transport == Transport::kDds && c.url.empty() && netns)
+    c.isolated = rtfgo::tools::enterPrivateNetworkNamespace();
   if (require_netns && !c.isolated) {
     std::fprintf(stderr, "rtfgo-load: no private network namespace permitted (unshare(CLONE_NEWNET))\n");
     return 3;
