@@ -63,11 +63,15 @@ add_subdirectory(estimator)
 add_subdirectory(io)
 # Accuracy metrics (availability, RMSE, A(theta)).
 add_subdirectory(eval)
+# Simulator with known truth (tests, benchmarks, rtfgo-load).
+add_subdirectory(sim)
 # Command-line tools over the core (rtfgo-replay, rtfgo-experiments, plots).
 add_subdirectory(tools)
 # The DDS wire layer shared by the server, the client library and the tools.
 add_subdirectory(proto)
 add_subdirectory(server)
+# The load tester: spawns the server in-process, simulated or dataset vehicles.
+add_subdirectory(tools/load)
 add_subdirectory(client)
 
 if(RTFGO_BUILD_TESTS)

@@ -22,10 +22,3 @@ target_compile_definitions(rtfgo_server_core PUBLIC RTFGO_HAVE_DDS=1)
 
 add_executable(rtfgo-server main.cc)
 target_link_libraries(rtfgo-server PRIVATE rtfgo::server rtfgo_warnings)
-
-# rtfgo-load (tools/load): the load tester; it spawns this server in-process
-# and needs the simulator (rtfgo_sim, defined later in tests/; resolved at
-# generate time) and the DDS wire layer.
-if(RTFGO_BUILD_TESTS)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/tools/load ${CMAKE_CURRENT_BINARY_DIR}/load)
-endif()

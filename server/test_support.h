@@ -1,5 +1,5 @@
 // Helpers shared by the server tests and the load benchmark (header-only;
-// needs tests/sim): simulated streams cut into ingest batches, and the
+// needs rtfgo::sim): simulated streams cut into ingest batches, and the
 // in-process reference run (rtfgo-replay's feeding order).
 #pragma once
 
@@ -8,7 +8,7 @@
 
 #include "rtfgo/estimator.h"
 #include "server/service_types.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 namespace rtfgo::server::testing {
 

@@ -1,13 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Trajectory/IMU/GNSS simulator with known truth (tests and benchmarks).
-file(GLOB RTFGO_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sim/*.cc)
-add_library(rtfgo_sim ${RTFGO_SIM_SOURCES})
-add_library(rtfgo::sim ALIAS rtfgo_sim)
-target_include_directories(rtfgo_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rtfgo_sim PUBLIC rtfgo::estimator PRIVATE rtfgo_warnings)
-
 # Per-test timeout, s. The Debug sanitizer trees run the Eigen/Ceres-heavy
 # tests 5-10x slower than Release.
 if(RTFGO_SANITIZE)

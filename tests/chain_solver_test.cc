@@ -12,7 +12,7 @@
 #include "estimator/factors/gnss_position_factor.h"
 #include "estimator/factors/pose_manifold.h"
 #include "rtfgo/estimator.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 namespace rtfgo {
 namespace {

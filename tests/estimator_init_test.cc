@@ -5,7 +5,7 @@
 
 #include "estimator/math/so3.h"
 #include "rtfgo/estimator.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 #include "tests/support/sim_noise.h"
 
 namespace rtfgo {

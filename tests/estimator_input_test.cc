@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "rtfgo/estimator.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 namespace rtfgo {
 namespace {

@@ -10,7 +10,7 @@
 #include <random>
 
 #include "rtfgo/estimator.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 #include "tests/support/sim_noise.h"
 
 namespace rtfgo {

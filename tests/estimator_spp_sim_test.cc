@@ -12,7 +12,7 @@
 #include <string>
 
 #include "rtfgo/estimator.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 #include "tests/support/sim_noise.h"
 
 namespace rtfgo {

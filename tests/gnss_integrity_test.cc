@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "rtfgo/estimator.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 #include "tests/support/sim_noise.h"
 
 namespace rtfgo {

@@ -9,7 +9,7 @@
 
 #include "estimator/math/so3.h"
 #include "rtfgo/estimator.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 namespace rtfgo {
 namespace {

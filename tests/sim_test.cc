@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "estimator/math/so3.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 namespace rtfgo::sim {
 namespace {

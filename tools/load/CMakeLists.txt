@@ -1,6 +1,6 @@
-# rtfgo-load (issue 4): the load tester. Included from server/CMakeLists.txt
-# (it spawns the server in-process). Needs the simulator (rtfgo_sim, defined
-# in tests/; resolved at generate time) and the DDS wire layer (rtfgo::dds_wire).
+# rtfgo-load (issue 4): the load tester. Added after server/ (it spawns the
+# server in-process); needs the simulator (rtfgo::sim) and the DDS wire layer
+# (rtfgo::dds_wire).
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
 
@@ -8,7 +8,7 @@ add_library(rtfgo_load workload.cc http_load.cc dds_load.cc load.cc report.cc ra
 add_library(rtfgo::load ALIAS rtfgo_load)
 target_include_directories(rtfgo_load PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_load
-  PUBLIC rtfgo::server rtfgo::dds_wire rtfgo_sim rtfgo::io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
+  PUBLIC rtfgo::server rtfgo::dds_wire rtfgo::sim rtfgo::io nlohmann_json::nlohmann_json PkgConfig::HTTPLIB
          Threads::Threads
   PRIVATE rtfgo_warnings)
 

@@ -8,7 +8,7 @@
 #include "io/gnss_file.h"
 #include "io/imu_csv.h"
 #include "server/test_support.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 namespace rtfgo::load {
 namespace {

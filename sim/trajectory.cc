@@ -1,4 +1,4 @@
-#include "tests/sim/trajectory.h"
+#include "sim/trajectory.h"
 
 #include <algorithm>
 #include <cassert>
@@ -13,10 +13,9 @@ constexpr double kUrbanLatAccel_mps2 = 2.5;  // design lateral accel of urban 90
 constexpr double kRampPerRadius = 0.4;       // curvature ramp (clothoid-like) length / radius
 
 // 5-point Gauss-Legendre on [-1, 1] (exact for polynomials of degree 9).
-constexpr double kGlNode[5] = {-0.9061798459386640, -0.5384693101056831, 0.0,
-                               0.5384693101056831, 0.9061798459386640};
-constexpr double kGlWeight[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889,
-                                 0.4786286704993665, 0.2369268850561891};
+constexpr double kGlNode[5] = {-0.9061798459386640, -0.5384693101056831, 0.0, 0.5384693101056831, 0.9061798459386640};
+constexpr double kGlWeight[5] = {0.2369268850561891, 0.4786286704993665, 0.5688888888888889, 0.4786286704993665,
+                                 0.2369268850561891};
 
 // Appends a turn by angle_rad (left > 0) of radius radius_m starting at arc
 // length s_start_m (or at the end of the previous segment if later):
@@ -70,9 +69,7 @@ Trajectory::Trajectory(const TrajectoryOptions& options) : options_(options) {
     case Motion::kStatic:
       grade_ = SmoothProfile(2.0 * kDegToRad);  // parked on a 2° slope
       break;
-    case Motion::kStraight:
-      speed_ = SmoothProfile(V);
-      break;
+    case Motion::kStraight: speed_ = SmoothProfile(V); break;
     case Motion::kCircle:
       speed_ = SmoothProfile(V);
       curvature_ = SmoothProfile(1.0 / R);
@@ -81,9 +78,7 @@ Trajectory::Trajectory(const TrajectoryOptions& options) : options_(options) {
       speed_ = SmoothProfile(V);
       buildFigureEight();
       break;
-    case Motion::kUrbanDrive:
-      buildUrban();
-      break;
+    case Motion::kUrbanDrive: buildUrban(); break;
   }
   // Tabulate p(s) on cells up to the distance reached at duration_s.
   const double s_max = std::max(0.0, speed_.integral(options_.duration_s));
@@ -100,8 +95,18 @@ void Trajectory::buildUrban() {
   const double V = options_.speed_mps;
   // Speed over time (sums to kUrbanCycle_s = 120 s); see the timeline in the header.
   speed_ = SmoothProfile(0.0);
-  speed_.hold(5.0).ramp(8.0, V).hold(17.0).ramp(6.0, 1.25 * V).hold(8.0).ramp(6.0, V)
-      .hold(10.0).ramp(6.0, 0.0).hold(10.0).ramp(8.0, V).hold(30.0).ramp(6.0, 0.0);
+  speed_.hold(5.0)
+      .ramp(8.0, V)
+      .hold(17.0)
+      .ramp(6.0, 1.25 * V)
+      .hold(8.0)
+      .ramp(6.0, V)
+      .hold(10.0)
+      .ramp(6.0, 0.0)
+      .hold(10.0)
+      .ramp(8.0, V)
+      .hold(30.0)
+      .ramp(6.0, 0.0);
   assert(std::abs(speed_.end() - kUrbanCycle_s) < 1e-9);
   speed_.makePeriodic();
   const auto s_at = [this](double t_s) { return speed_.integral(t_s); };
@@ -214,8 +219,8 @@ Kinematics Trajectory::at(double t_s) const {
 
   const double cg = std::cos(gamma), sg = std::sin(gamma), cp = std::cos(psi), sp_ = std::sin(psi);
   const Eigen::Vector3d d(cg * cp, cg * sp_, sg);
-  const Eigen::Vector3d d_psi(-cg * sp_, cg * cp, 0.0);   // ∂d/∂ψ
-  const Eigen::Vector3d d_gamma(-sg * cp, -sg * sp_, cg); // ∂d/∂γ
+  const Eigen::Vector3d d_psi(-cg * sp_, cg * cp, 0.0);    // ∂d/∂ψ
+  const Eigen::Vector3d d_gamma(-sg * cp, -sg * sp_, cg);  // ∂d/∂γ
   k.p_w_b = positionAtArc(k.s_m);
   k.v_w = v * d;
   k.a_w = v_dot * d + v * (psi_dot * d_psi + gamma_dot * d_gamma);
@@ -226,8 +231,8 @@ Kinematics Trajectory::at(double t_s) const {
   k.q_w_b = (Eigen::Quaterniond(Rz) * Eigen::Quaterniond(Ry) * Eigen::Quaterniond(Rx)).normalized();
   k.R_w_b = k.q_w_b.toRotationMatrix();
   const Eigen::Matrix3d Ry_m = Ry.toRotationMatrix(), Rx_m = Rx.toRotationMatrix();
-  k.w_b = Rx_m.transpose() * (Ry_m.transpose() * (psi_dot * Eigen::Vector3d::UnitZ()) -
-                              gamma_dot * Eigen::Vector3d::UnitY()) +
+  k.w_b = Rx_m.transpose() *
+              (Ry_m.transpose() * (psi_dot * Eigen::Vector3d::UnitZ()) - gamma_dot * Eigen::Vector3d::UnitY()) +
           phi_dot * Eigen::Vector3d::UnitX();
   return k;
 }

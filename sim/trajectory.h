@@ -22,7 +22,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
-#include "tests/sim/smooth_profile.h"
+#include "sim/smooth_profile.h"
 
 namespace rtfgo::sim {
 
@@ -50,25 +50,25 @@ constexpr double kUrbanStop2Begin_s = 66.0, kUrbanStop2End_s = 76.0;
 
 struct TrajectoryOptions {
   Motion motion = Motion::kUrbanDrive;
-  double duration_s = 120.0;          // span pre-tabulated (queries beyond still work), s
-  double speed_mps = 8.0;             // cruise speed, m/s
-  double yaw0_rad = 0.5;              // initial heading, ENU yaw from East CCW, rad
-  double turn_radius_m = 30.0;        // circle / figure-eight loop radius, m
-  double roll_per_lat_accel = 0.01;   // body roll per lateral accel, rad/(m/s^2)
+  double duration_s = 120.0;         // span pre-tabulated (queries beyond still work), s
+  double speed_mps = 8.0;            // cruise speed, m/s
+  double yaw0_rad = 0.5;             // initial heading, ENU yaw from East CCW, rad
+  double turn_radius_m = 30.0;       // circle / figure-eight loop radius, m
+  double roll_per_lat_accel = 0.01;  // body roll per lateral accel, rad/(m/s^2)
 };
 
 // The exact kinematic state at one time.
 struct Kinematics {
-  double t_s = 0.0;        // time since the start, s
-  double s_m = 0.0;        // arc length travelled, m
-  double speed_mps = 0.0;  // v, m/s
+  double t_s = 0.0;                                       // time since the start, s
+  double s_m = 0.0;                                       // arc length travelled, m
+  double speed_mps = 0.0;                                 // v, m/s
   double yaw_rad = 0.0, pitch_rad = 0.0, roll_rad = 0.0;  // ψ, γ, φ (R = Rz Ry(-γ) Rx)
-  Eigen::Vector3d p_w_b = Eigen::Vector3d::Zero();  // m
-  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();    // m/s
-  Eigen::Vector3d a_w = Eigen::Vector3d::Zero();    // m/s^2 (kinematic, no gravity)
+  Eigen::Vector3d p_w_b = Eigen::Vector3d::Zero();        // m
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();          // m/s
+  Eigen::Vector3d a_w = Eigen::Vector3d::Zero();          // m/s^2 (kinematic, no gravity)
   Eigen::Matrix3d R_w_b = Eigen::Matrix3d::Identity();
   Eigen::Quaterniond q_w_b = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d w_b = Eigen::Vector3d::Zero();    // body rate w.r.t. world, body frame, rad/s
+  Eigen::Vector3d w_b = Eigen::Vector3d::Zero();  // body rate w.r.t. world, body frame, rad/s
 };
 
 // Ideal IMU reading of a kinematic state.

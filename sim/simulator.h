@@ -32,37 +32,37 @@
 #include "rtfgo/status.h"
 #include "rtfgo/time.h"
 #include "rtfgo/types.h"
-#include "tests/sim/trajectory.h"
+#include "sim/trajectory.h"
 
 namespace rtfgo::sim {
 
 struct SimOptions {
   Motion motion = Motion::kUrbanDrive;
-  double duration_s = 120.0;            // s (samples at t = 0 .. duration_s inclusive)
-  double start_gps_s = 1.4e9;           // GPS seconds of the first sample (whole second)
-  double imu_rate_hz = 100.0;           // Hz
-  double imu_jitter_frac = 0.0;         // sample k>0 at (k + u)/rate, u ~ U(−f/2, f/2), f in [0, 1)
-  double gnss_rate_hz = 1.0;            // Hz; fixes at whole multiples of 1/rate
-  double speed_mps = 8.0;               // cruise speed, m/s (straight/circle/figure-eight/urban)
+  double duration_s = 120.0;     // s (samples at t = 0 .. duration_s inclusive)
+  double start_gps_s = 1.4e9;    // GPS seconds of the first sample (whole second)
+  double imu_rate_hz = 100.0;    // Hz
+  double imu_jitter_frac = 0.0;  // sample k>0 at (k + u)/rate, u ~ U(−f/2, f/2), f in [0, 1)
+  double gnss_rate_hz = 1.0;     // Hz; fixes at whole multiples of 1/rate
+  double speed_mps = 8.0;        // cruise speed, m/s (straight/circle/figure-eight/urban)
   double origin_lat_deg = 22.30, origin_lon_deg = 114.18, origin_h_m = 10.0;
-  ImuNoise imu_noise;                   // white + bias random-walk densities used to generate
-  bool imu_errors = true;               // false: ideal IMU (no noise, biases zero)
-  Eigen::Vector3d b_a0 = {0.05, -0.03, 0.08};      // turn-on accel bias, m/s^2
-  Eigen::Vector3d b_g0 = {0.002, -0.001, 0.0015};  // turn-on gyro bias, rad/s
+  ImuNoise imu_noise;                                 // white + bias random-walk densities used to generate
+  bool imu_errors = true;                             // false: ideal IMU (no noise, biases zero)
+  Eigen::Vector3d b_a0 = {0.05, -0.03, 0.08};         // turn-on accel bias, m/s^2
+  Eigen::Vector3d b_g0 = {0.002, -0.001, 0.0015};     // turn-on gyro bias, rad/s
   double gnss_sigma_h_m = 1.0, gnss_sigma_v_m = 2.0;  // true GNSS noise (white), m
-  double gnss_reported_sd_scale = 1.0;  // reported sd = scale * true sigma (mis-reporting)
-  std::vector<std::pair<double, double>> outages_s;  // [start, end) relative to start, s: no fixes
-  double outlier_prob = 0.0;            // probability of a blunder per fix
-  double outlier_mag_m = 30.0;          // blunder norm (random 3-D direction), m
-  bool gnss_velocity = false;           // fixes carry receiver velocity
-  double gnss_vel_sigma_mps = 0.1;      // true velocity noise per ENU axis, m/s
-  Eigen::Vector3d l_b_ant = {0.0, 0.5, 0.3};  // antenna lever arm, body, m
+  double gnss_reported_sd_scale = 1.0;                // reported sd = scale * true sigma (mis-reporting)
+  std::vector<std::pair<double, double>> outages_s;   // [start, end) relative to start, s: no fixes
+  double outlier_prob = 0.0;                          // probability of a blunder per fix
+  double outlier_mag_m = 30.0;                        // blunder norm (random 3-D direction), m
+  bool gnss_velocity = false;                         // fixes carry receiver velocity
+  double gnss_vel_sigma_mps = 0.1;                    // true velocity noise per ENU axis, m/s
+  Eigen::Vector3d l_b_ant = {0.0, 0.5, 0.3};          // antenna lever arm, body, m
   std::uint64_t seed = 1;
   // --- beyond the minimum (trajectory shape, Earth rate) ---
-  double yaw0_rad = 0.5;                // initial heading, ENU yaw from East CCW, rad
-  double turn_radius_m = 30.0;          // circle / figure-eight loop radius, m
-  double roll_per_lat_accel = 0.01;     // body roll in turns, rad per m/s^2 lateral accel
-  bool earth_rate = false;              // add Earth rate to the gyro and Coriolis to the accel
+  double yaw0_rad = 0.5;             // initial heading, ENU yaw from East CCW, rad
+  double turn_radius_m = 30.0;       // circle / figure-eight loop radius, m
+  double roll_per_lat_accel = 0.01;  // body roll in turns, rad per m/s^2 lateral accel
+  bool earth_rate = false;           // add Earth rate to the gyro and Coriolis to the accel
 
   Status validate() const;
 };
@@ -78,17 +78,17 @@ struct TruthState {
 
 struct SimData {
   SimOptions options;
-  LocalFrame frame;               // world ENU at the origin
-  double g_mps2 = 0.0;            // normalGravity(origin); g_w = (0, 0, −g)
+  LocalFrame frame;     // world ENU at the origin
+  double g_mps2 = 0.0;  // normalGravity(origin); g_w = (0, 0, −g)
   Eigen::Vector3d g_w = Eigen::Vector3d::Zero();
   Eigen::Matrix3d R_v_b = Eigen::Matrix3d::Identity();  // body FLU -> vehicle FRD: diag(1, −1, −1)
-  std::vector<ImuSample> imu;     // strictly increasing t_ns
-  std::vector<GnssFix> gnss;      // antenna LLH (+noise), cov_enu_m2 = reported sd²
-  std::vector<bool> gnss_is_outlier;               // parallel to gnss
-  std::vector<Eigen::Vector3d> gnss_error_enu_m;   // parallel to gnss: true error (noise + blunder), ENU at fix, m
-  std::vector<TruthState> gnss_truth;              // parallel to gnss: IMU truth at the fix time (exact)
-  std::vector<TruthState> truth;  // at every IMU sample time
-  std::shared_ptr<const Trajectory> trajectory;    // the analytic truth (time 0 = imu.front().t_ns)
+  std::vector<ImuSample> imu;                           // strictly increasing t_ns
+  std::vector<GnssFix> gnss;                            // antenna LLH (+noise), cov_enu_m2 = reported sd²
+  std::vector<bool> gnss_is_outlier;                    // parallel to gnss
+  std::vector<Eigen::Vector3d> gnss_error_enu_m;        // parallel to gnss: true error (noise + blunder), ENU at fix, m
+  std::vector<TruthState> gnss_truth;                   // parallel to gnss: IMU truth at the fix time (exact)
+  std::vector<TruthState> truth;                        // at every IMU sample time
+  std::shared_ptr<const Trajectory> trajectory;         // the analytic truth (time 0 = imu.front().t_ns)
 
   // Interpolated between truth samples (linear; slerp for attitude), clamped
   // to the first/last sample outside.

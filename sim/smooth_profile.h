@@ -18,10 +18,10 @@ namespace rtfgo::sim {
 class SmoothProfile {
  public:
   struct Sample {
-    double y = 0.0;     // value
-    double dy = 0.0;    // dy/dx
-    double ddy = 0.0;   // d²y/dx²
-    double int_y = 0.0; // ∫₀ˣ y dx'
+    double y = 0.0;      // value
+    double dy = 0.0;     // dy/dx
+    double ddy = 0.0;    // d²y/dx²
+    double int_y = 0.0;  // ∫₀ˣ y dx'
   };
 
   explicit SmoothProfile(double y0 = 0.0);
@@ -46,10 +46,10 @@ class SmoothProfile {
  private:
   void push(double x, double y);
 
-  std::vector<double> xs_;    // knots, strictly increasing, xs_[0] = 0
-  std::vector<double> ys_;    // values at the knots
-  std::vector<double> cum_;   // ∫₀^{x_i} y
-  double period_ = 0.0;       // 0: not periodic
+  std::vector<double> xs_;   // knots, strictly increasing, xs_[0] = 0
+  std::vector<double> ys_;   // values at the knots
+  std::vector<double> cum_;  // ∫₀^{x_i} y
+  double period_ = 0.0;      // 0: not periodic
 };
 
 }  // namespace rtfgo::sim

@@ -1,4 +1,4 @@
-#include "tests/sim/smooth_profile.h"
+#include "sim/smooth_profile.h"
 
 #include <algorithm>
 #include <cassert>

@@ -1,4 +1,4 @@
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 #include <algorithm>
 #include <cassert>
@@ -15,8 +15,7 @@ namespace {
 class Rng {
  public:
   Rng(std::uint64_t seed, std::uint32_t stream) {
-    std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32), stream,
-                      0x9e3779b9u};
+    std::seed_seq seq{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32), stream, 0x9e3779b9u};
     engine_.seed(seq);
   }
   double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }  // [0, 1)
@@ -89,8 +88,8 @@ TruthState SimData::truthAt(TimeNs t_ns) const {
   assert(!truth.empty());
   if (t_ns <= truth.front().t_ns) return truth.front();
   if (t_ns >= truth.back().t_ns) return truth.back();
-  const auto it = std::lower_bound(truth.begin(), truth.end(), t_ns,
-                                   [](const TruthState& s, TimeNs t) { return s.t_ns < t; });
+  const auto it =
+      std::lower_bound(truth.begin(), truth.end(), t_ns, [](const TruthState& s, TimeNs t) { return s.t_ns < t; });
   const TruthState& b = *it;
   if (b.t_ns == t_ns) return b;
   const TruthState& a = *(it - 1);
@@ -136,8 +135,8 @@ SimData simulate(const SimOptions& o) {
   Rng timing_rng(o.seed, kTiming), imu_rng(o.seed, kImu);
   const ImuNoise& nz = o.imu_noise;
   const double sqrt_rate = std::sqrt(o.imu_rate_hz);
-  const double sd_g = nz.gyro_white_radps_sqrthz * sqrt_rate;   // discrete white sigma, rad/s
-  const double sd_a = nz.accel_white_mps2_sqrthz * sqrt_rate;   // m/s^2
+  const double sd_g = nz.gyro_white_radps_sqrthz * sqrt_rate;  // discrete white sigma, rad/s
+  const double sd_a = nz.accel_white_mps2_sqrthz * sqrt_rate;  // m/s^2
   const auto n_imu = static_cast<std::size_t>(std::floor(o.duration_s * o.imu_rate_hz + 1e-9)) + 1;
   d.imu.reserve(n_imu);
   d.truth.reserve(n_imu);
@@ -184,9 +183,8 @@ SimData simulate(const SimOptions& o) {
 
     const TimeNs dt_ns = secondsToNs(static_cast<double>(k) / o.gnss_rate_hz);
     const double t_rel_s = nsToSeconds(dt_ns);
-    const bool in_outage = std::any_of(o.outages_s.begin(), o.outages_s.end(), [&](const auto& w) {
-      return t_rel_s >= w.first && t_rel_s < w.second;
-    });
+    const bool in_outage = std::any_of(o.outages_s.begin(), o.outages_s.end(),
+                                       [&](const auto& w) { return t_rel_s >= w.first && t_rel_s < w.second; });
     if (in_outage) continue;
 
     const Kinematics kin = traj.at(t_rel_s);
