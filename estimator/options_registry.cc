@@ -13,9 +13,12 @@ using R = OptionRule;
 OptionField real(const char* key, double O::*m, R rule, const char* unit, const char* what) {
   return {key, OptionKind::kReal, rule, 0, unit, what, m, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
 }
+OptionField imuReal(const char* key, double ImuNoise::*m, R rule, const char* unit, const char* what) {
+  return {key, OptionKind::kReal, rule, 0, unit, what, nullptr, m, nullptr, nullptr, nullptr, nullptr, nullptr};
+}
 OptionField imuReal(const char* key, double ImuNoise::*m, const char* unit, const char* what) {
-  // Every IMU noise density and prior is a sigma: > 0.
-  return {key, OptionKind::kReal, R::kPositive, 0, unit, what, nullptr, m, nullptr, nullptr, nullptr, nullptr, nullptr};
+  // An IMU noise density or prior is a sigma: > 0.
+  return imuReal(key, m, R::kPositive, unit, what);
 }
 OptionField integer(const char* key, int O::*m, int min, const char* unit, const char* what) {
   return {key, OptionKind::kInt, R::kIntAtLeast, min,     unit,   what, nullptr, nullptr,
@@ -49,6 +52,8 @@ std::vector<OptionField> makeFields() {
               "accel bias random walk"),
       imuReal("imu.gyro_bias_prior_radps", &ImuNoise::gyro_bias_prior_radps, "rad/s", "turn-on gyro bias sigma"),
       imuReal("imu.accel_bias_prior_mps2", &ImuNoise::accel_bias_prior_mps2, "m/s^2", "turn-on accel bias sigma"),
+      imuReal("imu.bias_tau_s", &ImuNoise::bias_tau_s, R::kDuration, "s, 0 = random walk",
+              "Gauss-Markov correlation time of both biases"),
       lever("l_b_ant_m", &O::l_b_ant_m, "antenna lever arm"),
       lever("l_b_out_m", &O::l_b_out_m, "lever arm of the output reference point (0 = the IMU)"),
       rotation("R_v_b", &O::R_v_b, "body -> vehicle FRD rotation"),

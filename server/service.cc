@@ -145,7 +145,12 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   Outcome<std::shared_ptr<Slot>> built = buildSlot(spec, now_utc_ns, &options);
   if (!built.ok()) return built.error();
   std::shared_ptr<Slot> slot = built.value();
-  if (sessions_.find(spec.vehicle_id)) {  // before the store write; insert() below decides races
+  // One create at a time from the check to the insert: a create that loses a
+  // race is refused before it writes a row, so no second open row of the
+  // vehicle is left for recovery to take for the newest if the erase of the
+  // loser's row failed.
+  std::lock_guard<std::mutex> create_lock(create_mu_);
+  if (sessions_.find(spec.vehicle_id)) {
     return makeError(ErrorKind::kConflict, "session '" + spec.vehicle_id + "' exists", "vehicle_id");
   }
   SessionInfo info = slot->session->info();  // not yet shared: safe to read here
@@ -162,7 +167,12 @@ Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   Outcome<std::shared_ptr<Slot>> ins = sessions_.insert(spec.vehicle_id, slot);
   if (!ins.ok()) {
     pool_.releaseShard(slot->shard);
-    if (store_) (void)store_->eraseSession(slot->store_key);
+    if (store_) {
+      // Left open, the row comes back as an empty session after a restart, closed by the idle reaper.
+      if (Status e = store_->eraseSession(slot->store_key); !e.ok()) {
+        log(LogLevel::kError, "store_write_failed", spec.vehicle_id, {{"message", e.message()}});
+      }
+    }
     return ins.error();
   }
   metrics_.sessions_created.fetch_add(1);
@@ -272,12 +282,16 @@ Outcome<std::vector<EstimateOut>> Service::trajectory(const std::string& vehicle
   ServiceError err;
   std::shared_ptr<Slot> slot = lookup(vehicle_id, false, &err);
   if (!slot) {
-    std::shared_ptr<const Retained> r;
+    std::shared_ptr<Retained> r;
     {
       std::lock_guard<std::mutex> lock(retained_mu_);
       if (const auto it = retained_.find(vehicle_id); it != retained_.end()) r = it->second;
     }
     if (!r) return err;
+    std::lock_guard<std::mutex> lock(r->mu);
+    if (!r->built) {
+      if (std::optional<ServiceError> e = rebuildRetained(vehicle_id, *r)) return *e;
+    }
     std::vector<EstimateOut> out;
     for (const EstimateOut& e : kind == TrajectoryKind::kRealtime ? r->realtime : r->smoothed) {
       if (e.estimate.t_ns >= from_ns && e.estimate.t_ns <= to_ns) out.push_back(e);

@@ -45,12 +45,54 @@ std::uint64_t fromDb(sqlite3_int64 v) {
   return out;
 }
 
+// A TEXT column as a string; NULL (out of memory while converting) as empty.
+std::string columnText(sqlite3_stmt* s, int col) {
+  const unsigned char* t = sqlite3_column_text(s, col);
+  return t != nullptr
+             ? std::string(reinterpret_cast<const char*>(t), static_cast<std::size_t>(sqlite3_column_bytes(s, col)))
+             : std::string();
+}
+
+// The sessions row the statement is on (columns key, vehicle_id, spec_json,
+// created_utc_ns, ended_utc_ns).
+StoredSession sessionRow(sqlite3_stmt* s) {
+  StoredSession ss;
+  ss.key = sqlite3_column_int64(s, 0);
+  ss.vehicle_id = columnText(s, 1);
+  ss.spec_json = columnText(s, 2);
+  ss.created_utc_ns = sqlite3_column_int64(s, 3);
+  if (sqlite3_column_type(s, 4) != SQLITE_NULL) ss.ended_utc_ns = sqlite3_column_int64(s, 4);
+  return ss;
+}
+
+// The batch the statement is on, its columns seq, receive_utc_ns, payload from `first`.
+StoredBatch batchRow(sqlite3_stmt* s, int first) {
+  StoredBatch b;
+  b.seq = fromDb(sqlite3_column_int64(s, first));
+  b.receive_utc_ns = sqlite3_column_int64(s, first + 1);
+  const void* blob = sqlite3_column_blob(s, first + 2);
+  if (blob != nullptr) {
+    b.payload.assign(static_cast<const char*>(blob), static_cast<std::size_t>(sqlite3_column_bytes(s, first + 2)));
+  }
+  return b;
+}
+
 // Resets a prepared statement whatever way the scope is left.
 struct Reset {
   sqlite3_stmt* s;
   ~Reset() {
     sqlite3_reset(s);
     sqlite3_clear_bindings(s);
+  }
+};
+
+// Rolls back a transaction begun and not committed, whatever way the scope is
+// left (an error, an exception); the next BEGIN would fail inside it.
+struct Transaction {
+  sqlite3* db;
+  bool open = true;
+  ~Transaction() {
+    if (open) (void)sqlite3_exec(db, "ROLLBACK;", nullptr, nullptr, nullptr);
   }
 };
 
@@ -62,10 +104,14 @@ struct SqliteStore::Statements {
   sqlite3_stmt* end = nullptr;
   sqlite3_stmt* erase = nullptr;
   sqlite3_stmt* sessions = nullptr;
-  sqlite3_stmt* batches = nullptr;
+  sqlite3_stmt* open_batches = nullptr;
+  sqlite3_stmt* session = nullptr;
+  sqlite3_stmt* session_batches = nullptr;
   sqlite3_stmt* prune = nullptr;
   ~Statements() {
-    for (sqlite3_stmt* s : {create, append, end, erase, sessions, batches, prune}) sqlite3_finalize(s);
+    for (sqlite3_stmt* s : {create, append, end, erase, sessions, open_batches, session, session_batches, prune}) {
+      sqlite3_finalize(s);
+    }
   }
 };
 
@@ -92,6 +138,15 @@ SqliteStore::~SqliteStore() {
 
 Status SqliteStore::error(const std::string& what) const {
   return Status(StatusCode::kIoError, "session store " + path_ + ": " + what + ": " + sqlite3_errmsg(db_));
+}
+
+Status SqliteStore::bindError(int rc, const char* statement, const char* parameter) const {
+  if (rc == SQLITE_OK) return Status::Ok();
+  // Too big is the value's fault (beyond SQLite's length limit); anything else
+  // (a misuse, out of memory) is ours.
+  const StatusCode code = rc == SQLITE_TOOBIG ? StatusCode::kInvalidArgument : StatusCode::kInternal;
+  return Status(code,
+                "session store " + path_ + ": " + statement + ": cannot bind " + parameter + ": " + sqlite3_errstr(rc));
 }
 
 Status SqliteStore::exec(const char* sql) {
@@ -161,7 +216,12 @@ Status SqliteStore::init(const SqliteStoreOptions& options) {
       {&st_->end, "UPDATE sessions SET ended_utc_ns = ?2 WHERE key = ?1"},
       {&st_->erase, "DELETE FROM sessions WHERE key = ?1"},
       {&st_->sessions, "SELECT key, vehicle_id, spec_json, created_utc_ns, ended_utc_ns FROM sessions ORDER BY key"},
-      {&st_->batches, "SELECT session_key, seq, receive_utc_ns, payload FROM batches ORDER BY rowid"},
+      // An ended session's batches are read when its trajectory is asked for (loadSession).
+      {&st_->open_batches,
+       "SELECT b.session_key, b.seq, b.receive_utc_ns, b.payload FROM batches b JOIN sessions s ON s.key = "
+       "b.session_key WHERE s.ended_utc_ns IS NULL ORDER BY b.rowid"},
+      {&st_->session, "SELECT key, vehicle_id, spec_json, created_utc_ns, ended_utc_ns FROM sessions WHERE key = ?1"},
+      {&st_->session_batches, "SELECT seq, receive_utc_ns, payload FROM batches WHERE session_key = ?1 ORDER BY rowid"},
       {&st_->prune, "DELETE FROM sessions WHERE ended_utc_ns IS NOT NULL AND ended_utc_ns < ?1"},
   };
   for (const auto& [stmt, text] : sql) {
@@ -177,18 +237,31 @@ Result<std::int64_t> SqliteStore::createSession(const std::string& vehicle_id, c
   std::lock_guard<std::mutex> lock(mu_);
   sqlite3_stmt* s = st_->create;
   Reset reset{s};
-  sqlite3_bind_text(s, 1, vehicle_id.data(), static_cast<int>(vehicle_id.size()), SQLITE_STATIC);
-  sqlite3_bind_text(s, 2, spec_json.data(), static_cast<int>(spec_json.size()), SQLITE_STATIC);
-  sqlite3_bind_int64(s, 3, created_utc_ns);
-  if (sqlite3_step(s) != SQLITE_DONE) return error("create session");
+  const char* what = "create session";
+  if (Status b = bindError(sqlite3_bind_text64(s, 1, vehicle_id.data(), vehicle_id.size(), SQLITE_STATIC, SQLITE_UTF8),
+                           what, "vehicle_id");
+      !b.ok()) {
+    return b;
+  }
+  if (Status b = bindError(sqlite3_bind_text64(s, 2, spec_json.data(), spec_json.size(), SQLITE_STATIC, SQLITE_UTF8),
+                           what, "spec_json");
+      !b.ok()) {
+    return b;
+  }
+  if (Status b = bindError(sqlite3_bind_int64(s, 3, created_utc_ns), what, "created_utc_ns"); !b.ok()) return b;
+  if (sqlite3_step(s) != SQLITE_DONE) return error(what);
   ++counters_.commits;
   return static_cast<std::int64_t>(sqlite3_last_insert_rowid(db_));
 }
 
 Status SqliteStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
-  PendingAppend me{key, &batch, false, Status::Ok()};
+  // Refused unless a commit says otherwise: a member whose commit never ends
+  // (it threw) is answered with this.
+  PendingAppend me{key, &batch, false,
+                   Status(StatusCode::kInternal, "session store " + path_ + ": append batch: not committed")};
   std::unique_lock<std::mutex> lock(queue_mu_);
   queue_.push_back(&me);
+  if (hooks_.queued) hooks_.queued();
   // Leader / followers: whoever finds no commit running commits everything
   // queued (its own append included); the others wait for that, or lead the next.
   while (!me.done) {
@@ -196,50 +269,113 @@ Status SqliteStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
       queue_cv_.wait(lock);
       continue;
     }
-    committing_ = true;
-    std::vector<PendingAppend*> group;
-    group.swap(queue_);
-    lock.unlock();
-    const Status s = commitGroup(group);
-    lock.lock();
-    for (PendingAppend* p : group) {
-      p->status = s;
-      p->done = true;
-    }
-    committing_ = false;
-    queue_cv_.notify_all();
+    leadGroup(lock);
   }
   return me.status;
 }
 
-Status SqliteStore::commitGroup(const std::vector<PendingAppend*>& group) {
-  std::lock_guard<std::mutex> lock(mu_);
-  // All or nothing: on any failure the group is rolled back and every member
-  // answered with the error (their batches are refused, not half stored).
-  if (Status s = exec("BEGIN IMMEDIATE;"); !s.ok()) return s;
-  std::size_t bytes = 0;
-  for (const PendingAppend* p : group) {
-    sqlite3_stmt* s = st_->append;
-    Reset reset{s};
-    sqlite3_bind_int64(s, 1, p->key);
-    sqlite3_bind_int64(s, 2, toDb(p->batch->seq));
-    sqlite3_bind_int64(s, 3, p->batch->receive_utc_ns);
-    sqlite3_bind_blob(s, 4, p->batch->payload.data(), static_cast<int>(p->batch->payload.size()), SQLITE_STATIC);
-    if (sqlite3_step(s) != SQLITE_DONE) {
-      const Status e = error("append batch");
-      (void)exec("ROLLBACK;");
-      return e;
+void SqliteStore::leadGroup(std::unique_lock<std::mutex>& lock) {
+  committing_ = true;
+  std::vector<PendingAppend*> group;
+  group.swap(queue_);
+  // However the commit ends, an exception included: every member is answered
+  // and woken, and the next leader may start (else every later append waits
+  // for a commit that never finishes).
+  struct Release {
+    SqliteStore& store;
+    const std::vector<PendingAppend*>& group;
+    std::unique_lock<std::mutex>& lock;
+    ~Release() {
+      if (!lock.owns_lock()) lock.lock();
+      for (PendingAppend* p : group) p->done = true;
+      store.committing_ = false;
+      store.queue_cv_.notify_all();
     }
-    bytes += p->batch->payload.size();
+  } release{*this, group, lock};
+  lock.unlock();
+  try {
+    commitGroup(group);
+  } catch (const std::exception& e) {
+    failGroup(group, e.what());
+  } catch (...) {
+    failGroup(group, "unknown exception");
   }
-  // Fsynced before it returns under synchronous=FULL.
-  if (Status s = exec("COMMIT;"); !s.ok()) {
-    (void)exec("ROLLBACK;");
-    return s;
+}
+
+void SqliteStore::failGroup(const std::vector<PendingAppend*>& group, const char* what) noexcept {
+  try {
+    const Status s(StatusCode::kInternal, "session store " + path_ + ": append batch: " + what);
+    for (PendingAppend* p : group) p->status = s;
+  } catch (...) {
+    // Out of memory again: the members keep the "not committed" they started with.
   }
-  counters_.batches_written += group.size();
-  counters_.bytes_written += bytes;
-  ++counters_.commits;
+}
+
+void SqliteStore::commitGroup(const std::vector<PendingAppend*>& group) {
+  std::lock_guard<std::mutex> lock(mu_);
+  // Each member is one INSERT: one the database refuses (a session key that
+  // does not exist, say) has only its own statement undone and is refused
+  // alone; the others commit. An error that ends the whole transaction (I/O,
+  // disk full: SQLite rolls it back) refuses the member that met it and the
+  // rest are tried again in a new transaction - bounded, as the group shrinks
+  // by one each time.
+  std::vector<PendingAppend*> members = group;
+  for (;;) {
+    if (Status s = exec("BEGIN IMMEDIATE;"); !s.ok()) {
+      for (PendingAppend* p : members) p->status = s;
+      return;
+    }
+    Transaction tx{db_};
+    if (hooks_.in_commit) hooks_.in_commit(members.size());
+    std::size_t bytes = 0;
+    bool transaction_lost = false;
+    for (auto it = members.begin(); it != members.end();) {
+      Status s = insertBatch(**it);
+      if (s.ok()) {
+        bytes += (*it)->batch->payload.size();
+        ++it;
+        continue;
+      }
+      (*it)->status = std::move(s);
+      it = members.erase(it);
+      if (sqlite3_get_autocommit(db_) != 0) {
+        transaction_lost = true;
+        break;
+      }
+    }
+    if (transaction_lost) {
+      tx.open = false;
+      continue;
+    }
+    // Fsynced before it returns under synchronous=FULL.
+    if (Status s = exec("COMMIT;"); !s.ok()) {
+      for (PendingAppend* p : members) p->status = s;
+      return;
+    }
+    tx.open = false;
+    for (PendingAppend* p : members) p->status = Status::Ok();
+    counters_.batches_written += members.size();
+    counters_.bytes_written += bytes;
+    ++counters_.commits;
+    return;
+  }
+}
+
+Status SqliteStore::insertBatch(const PendingAppend& p) {
+  sqlite3_stmt* s = st_->append;
+  Reset reset{s};
+  const char* what = "append batch";
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, p.key), what, "session_key"); !b.ok()) return b;
+  if (Status b = bindError(sqlite3_bind_int64(s, 2, toDb(p.batch->seq)), what, "seq"); !b.ok()) return b;
+  if (Status b = bindError(sqlite3_bind_int64(s, 3, p.batch->receive_utc_ns), what, "receive_utc_ns"); !b.ok()) {
+    return b;
+  }
+  const std::string& payload = p.batch->payload;
+  if (Status b = bindError(sqlite3_bind_blob64(s, 4, payload.data(), payload.size(), SQLITE_STATIC), what, "payload");
+      !b.ok()) {
+    return b;
+  }
+  if (sqlite3_step(s) != SQLITE_DONE) return error(what);
   return Status::Ok();
 }
 
@@ -247,9 +383,10 @@ Status SqliteStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {
   std::lock_guard<std::mutex> lock(mu_);
   sqlite3_stmt* s = st_->end;
   Reset reset{s};
-  sqlite3_bind_int64(s, 1, key);
-  sqlite3_bind_int64(s, 2, ended_utc_ns);
-  if (sqlite3_step(s) != SQLITE_DONE) return error("mark session ended");
+  const char* what = "mark session ended";
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, key), what, "key"); !b.ok()) return b;
+  if (Status b = bindError(sqlite3_bind_int64(s, 2, ended_utc_ns), what, "ended_utc_ns"); !b.ok()) return b;
+  if (sqlite3_step(s) != SQLITE_DONE) return error(what);
   ++counters_.commits;
   return Status::Ok();
 }
@@ -258,7 +395,7 @@ Status SqliteStore::eraseSession(std::int64_t key) {
   std::lock_guard<std::mutex> lock(mu_);
   sqlite3_stmt* s = st_->erase;
   Reset reset{s};
-  sqlite3_bind_int64(s, 1, key);
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, key), "erase session", "key"); !b.ok()) return b;
   if (sqlite3_step(s) != SQLITE_DONE) return error("erase session");  // batches: ON DELETE CASCADE
   ++counters_.commits;
   return Status::Ok();
@@ -273,31 +410,44 @@ Result<std::vector<StoredSession>> SqliteStore::loadAll() {
     Reset reset{s};
     int rc = 0;
     while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
-      StoredSession ss;
-      ss.key = sqlite3_column_int64(s, 0);
-      ss.vehicle_id = reinterpret_cast<const char*>(sqlite3_column_text(s, 1));
-      ss.spec_json = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
-      ss.created_utc_ns = sqlite3_column_int64(s, 3);
-      if (sqlite3_column_type(s, 4) != SQLITE_NULL) ss.ended_utc_ns = sqlite3_column_int64(s, 4);
+      StoredSession ss = sessionRow(s);
       index[ss.key] = out.size();
       out.push_back(std::move(ss));
     }
     if (rc != SQLITE_DONE) return error("load sessions");
   }
-  sqlite3_stmt* s = st_->batches;
+  sqlite3_stmt* s = st_->open_batches;
   Reset reset{s};
   int rc = 0;
   while ((rc = sqlite3_step(s)) == SQLITE_ROW) {
     const auto it = index.find(sqlite3_column_int64(s, 0));
     if (it == index.end()) continue;  // cannot happen with foreign keys on; tolerated
-    StoredBatch b;
-    b.seq = fromDb(sqlite3_column_int64(s, 1));
-    b.receive_utc_ns = sqlite3_column_int64(s, 2);
-    const void* blob = sqlite3_column_blob(s, 3);
-    b.payload.assign(static_cast<const char*>(blob), static_cast<std::size_t>(sqlite3_column_bytes(s, 3)));
-    out[it->second].batches.push_back(std::move(b));
+    out[it->second].batches.push_back(batchRow(s, 1));
   }
   if (rc != SQLITE_DONE) return error("load batches");
+  return out;
+}
+
+Result<StoredSession> SqliteStore::loadSession(std::int64_t key) {
+  std::lock_guard<std::mutex> lock(mu_);
+  StoredSession out;
+  {
+    sqlite3_stmt* s = st_->session;
+    Reset reset{s};
+    if (Status b = bindError(sqlite3_bind_int64(s, 1, key), "load session", "key"); !b.ok()) return b;
+    const int rc = sqlite3_step(s);
+    if (rc == SQLITE_DONE) {
+      return Status(StatusCode::kNotFound, "session store " + path_ + ": no session " + std::to_string(key));
+    }
+    if (rc != SQLITE_ROW) return error("load session");
+    out = sessionRow(s);
+  }
+  sqlite3_stmt* s = st_->session_batches;
+  Reset reset{s};
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, key), "load session batches", "key"); !b.ok()) return b;
+  int rc = 0;
+  while ((rc = sqlite3_step(s)) == SQLITE_ROW) out.batches.push_back(batchRow(s, 0));
+  if (rc != SQLITE_DONE) return error("load session batches");
   return out;
 }
 
@@ -305,10 +455,15 @@ Result<std::size_t> SqliteStore::pruneEndedBefore(std::int64_t cutoff_utc_ns) {
   std::lock_guard<std::mutex> lock(mu_);
   sqlite3_stmt* s = st_->prune;
   Reset reset{s};
-  sqlite3_bind_int64(s, 1, cutoff_utc_ns);
+  if (Status b = bindError(sqlite3_bind_int64(s, 1, cutoff_utc_ns), "prune", "cutoff_utc_ns"); !b.ok()) return b;
   if (sqlite3_step(s) != SQLITE_DONE) return error("prune");
   ++counters_.commits;
   return static_cast<std::size_t>(sqlite3_changes(db_));
+}
+
+void SqliteStore::limitValueBytesForTest(int bytes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  sqlite3_limit(db_, SQLITE_LIMIT_LENGTH, bytes);
 }
 
 SessionStore::Counters SqliteStore::counters() const {

@@ -224,20 +224,32 @@ TEST(OptionsRegistry, KeysAreTheShippedConfigsInOrder) {
   EXPECT_EQ(file_keys, registry_keys);
 }
 
-// config/README.md documents every field: its table has one row per registry
-// key, in registry order, and no row for a key the registry does not know.
+// config/README.md documents every field: its key table ("## Every key") has
+// one row per registry key, in registry order, and no row for a key the
+// registry does not know.
 TEST(OptionsRegistry, ConfigReadmeDocumentsEveryField) {
   const std::string path = test::sourceDir() + "/config/README.md";
   std::ifstream in(path);
   if (!in.good()) GTEST_SKIP() << path << " not found (set RTFGO_SOURCE_DIR)";
   std::vector<std::string> documented;
   std::string line;
+  // Only the key table, under "## Every key": the sections before it (IMU
+  // grade presets, datasheet units) have tables of their own.
+  bool in_key_section = false;
+  bool saw_key_section = false;
   while (std::getline(in, line)) {
+    if (line.rfind("## ", 0) == 0) {
+      in_key_section = line == "## Every key";
+      saw_key_section = saw_key_section || in_key_section;
+      continue;
+    }
+    if (!in_key_section) continue;
     // A field row: "| `key` | default | unit | valid | meaning |".
     if (line.rfind("| `", 0) != 0) continue;
     const std::size_t end = line.find('`', 3);
     if (end != std::string::npos) documented.push_back(line.substr(3, end - 3));
   }
+  ASSERT_TRUE(saw_key_section) << path << " has no \"## Every key\" heading";
   std::vector<std::string> registry_keys;
   for (const OptionField& f : estimatorOptionFields()) registry_keys.push_back(f.key);
   for (const std::string& key : registry_keys) {

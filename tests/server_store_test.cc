@@ -9,20 +9,76 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
 #include <cstdlib>
-#include <thread>
 #include <fstream>
+#include <functional>
 #include <limits>
+#include <mutex>
+#include <new>
 #include <string>
+#include <thread>
 
 #include "io/config_json.h"
 #include "server/batch_codec.h"
+#include "server/log.h"
 #include "server/service.h"
 #include "server/sqlite_store.h"
 #include "server/test_support.h"
 
 namespace rtfgo::server {
+
+// The store's test seam (server/sqlite_store.h, private).
+class SqliteStoreTestPeer {
+ public:
+  static void onQueued(SqliteStore& s, std::function<void()> f) { s.hooks_.queued = std::move(f); }
+  static void inCommit(SqliteStore& s, std::function<void(std::size_t)> f) { s.hooks_.in_commit = std::move(f); }
+  static bool committing(SqliteStore& s) {
+    std::lock_guard<std::mutex> lock(s.queue_mu_);
+    return s.committing_;
+  }
+  static void limitValueBytes(SqliteStore& s, int bytes) { s.limitValueBytesForTest(bytes); }
+};
+
 namespace {
+
+// Counts events, and holds whoever waits until opened: the threads of a test
+// meet at known points instead of sleeping.
+class Gate {
+ public:
+  void arrive() {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++count_;
+    cv_.notify_all();
+  }
+  void waitFor(int n) {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return count_ >= n; });
+  }
+  // A bound for a test that fails by hanging, not a synchronization: false if
+  // fewer than n arrived within limit_s.
+  bool waitFor(int n, double limit_s) {
+    std::unique_lock<std::mutex> lock(mu_);
+    return cv_.wait_for(lock, std::chrono::duration<double>(limit_s), [&] { return count_ >= n; });
+  }
+  void open() {
+    std::lock_guard<std::mutex> lock(mu_);
+    open_ = true;
+    cv_.notify_all();
+  }
+  void waitOpen() {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return open_; });
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  int count_ = 0;
+  bool open_ = false;
+};
 
 // A fresh directory per test under the test temp dir, removed afterwards.
 class TempDir {
@@ -119,13 +175,28 @@ TEST(SqliteStore, AppendLoadEndPruneErase) {
   EXPECT_EQ(a.created_utc_ns, 100);
   ASSERT_TRUE(a.ended_utc_ns.has_value());
   EXPECT_EQ(*a.ended_utc_ns, 1000);
-  ASSERT_EQ(a.batches.size(), 3u);
-  EXPECT_EQ(a.batches[0].payload, "one");
-  EXPECT_EQ(a.batches[1].seq, std::numeric_limits<std::uint64_t>::max());
-  EXPECT_EQ(a.batches[1].receive_utc_ns, 13);
-  EXPECT_EQ(a.batches[2].seq, 2u);
-  EXPECT_EQ(all.value()[1].batches.at(0).payload, std::string("b\0b", 3));
-  EXPECT_FALSE(all.value()[2].ended_utc_ns.has_value());
+  EXPECT_TRUE(a.batches.empty());  // ended: its batches are read on demand
+  EXPECT_TRUE(all.value()[1].batches.empty());
+  const StoredSession& c = all.value()[2];
+  EXPECT_FALSE(c.ended_utc_ns.has_value());
+  ASSERT_EQ(c.batches.size(), 1u);  // open: with its batches
+  EXPECT_EQ(c.batches[0].payload, "c");
+  Result<StoredSession> a_full = s.value()->loadSession(a.key);
+  ASSERT_TRUE(a_full.ok()) << a_full.status().toString();
+  EXPECT_EQ(a_full->vehicle_id, "car-a");
+  EXPECT_EQ(a_full->spec_json, R"({"x":1})");
+  ASSERT_TRUE(a_full->ended_utc_ns.has_value());
+  EXPECT_EQ(*a_full->ended_utc_ns, 1000);
+  ASSERT_EQ(a_full->batches.size(), 3u);
+  EXPECT_EQ(a_full->batches[0].payload, "one");
+  EXPECT_EQ(a_full->batches[1].seq, std::numeric_limits<std::uint64_t>::max());
+  EXPECT_EQ(a_full->batches[1].receive_utc_ns, 13);
+  EXPECT_EQ(a_full->batches[2].seq, 2u);
+  Result<StoredSession> b_full = s.value()->loadSession(all.value()[1].key);
+  ASSERT_TRUE(b_full.ok());
+  ASSERT_EQ(b_full->batches.size(), 1u);
+  EXPECT_EQ(b_full->batches[0].payload, std::string("b\0b", 3));
+  EXPECT_EQ(s.value()->loadSession(c.key + 100).status().code(), StatusCode::kNotFound);
 
   Result<std::size_t> pruned = s.value()->pruneEndedBefore(2000);  // car-a (ended 1000) only
   ASSERT_TRUE(pruned.ok());
@@ -135,7 +206,7 @@ TEST(SqliteStore, AppendLoadEndPruneErase) {
   ASSERT_TRUE(all.ok());
   ASSERT_EQ(all->size(), 1u);
   EXPECT_EQ(all.value()[0].vehicle_id, "car-b");
-  EXPECT_EQ(all.value()[0].batches.size(), 1u);
+  EXPECT_EQ(s.value()->loadSession(all.value()[0].key)->batches.size(), 1u);
 }
 
 TEST(SqliteStore, ConcurrentAppendsAreAllStoredInFewerCommits) {
@@ -197,6 +268,145 @@ TEST(SqliteStore, ClearErrors) {
   EXPECT_FALSE(parseSqliteSync("FULLER").ok());
 }
 
+// One member of a group commit that the database refuses (here a batch for a
+// session key that does not exist: a foreign key violation) is refused alone;
+// the other vehicles' batches in the same transaction are stored and acked.
+TEST(SqliteStore, ABadMemberOfAGroupCommitFailsAlone) {
+  TempDir dir("badmember");
+  ASSERT_FALSE(dir.path().empty());
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+  ASSERT_TRUE(s.ok()) << s.status().toString();
+  SqliteStore& st = *s.value();
+  const std::int64_t a = st.createSession("a", "{}", 1).value();
+  const std::int64_t b = st.createSession("b", "{}", 2).value();
+  Gate queued, held, release;
+  int transactions = 0;  // written under the store's connection mutex only
+  SqliteStoreTestPeer::onQueued(st, [&] { queued.arrive(); });
+  SqliteStoreTestPeer::inCommit(st, [&](std::size_t) {
+    if (transactions++ == 0) {
+      held.arrive();
+      release.waitOpen();
+    }
+  });
+  Status sa, sbad, sb;
+  std::thread ta([&] { sa = st.appendBatch(a, {1, 10, "a"}); });
+  held.waitFor(1);  // a's transaction is open: the next two wait and form one group
+  std::thread tbad([&] { sbad = st.appendBatch(b + 1000, {1, 20, "bad"}); });
+  std::thread tb([&] { sb = st.appendBatch(b, {1, 30, "b"}); });
+  queued.waitFor(3);
+  release.open();
+  ta.join();
+  tbad.join();
+  tb.join();
+  EXPECT_TRUE(sa.ok()) << sa.toString();
+  EXPECT_FALSE(sbad.ok());
+  EXPECT_NE(sbad.message().find("FOREIGN KEY"), std::string::npos) << sbad.toString();
+  EXPECT_TRUE(sb.ok()) << sb.toString();  // innocent: stored
+  EXPECT_EQ(transactions, 2);             // bad and b did share a transaction
+  Result<std::vector<StoredSession>> all = st.loadAll();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 2u);
+  EXPECT_EQ(all.value()[0].batches.size(), 1u);
+  ASSERT_EQ(all.value()[1].batches.size(), 1u);
+  EXPECT_EQ(all.value()[1].batches[0].payload, "b");
+  EXPECT_EQ(st.counters().batches_written, 2u);
+}
+
+// A group commit that throws (out of memory in SQLite's or our code) answers
+// every member of its group with an error instead of leaving them waiting,
+// rolls its transaction back, and lets the next append commit.
+TEST(SqliteStore, ACommitThatThrowsAnswersItsGroupAndFreesTheNext) {
+  TempDir dir("throw");
+  ASSERT_FALSE(dir.path().empty());
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+  ASSERT_TRUE(s.ok()) << s.status().toString();
+  // Leaked if the test fails by hanging: a thread still waiting inside it must not outlive it.
+  SqliteStore* st = s.value().get();
+  const std::int64_t k = st->createSession("a", "{}", 1).value();
+  Gate queued, held, release, returned;
+  int transactions = 0;
+  SqliteStoreTestPeer::onQueued(*st, [&] { queued.arrive(); });
+  SqliteStoreTestPeer::inCommit(*st, [&](std::size_t) {
+    const int n = transactions++;
+    if (n == 0) {
+      held.arrive();
+      release.waitOpen();
+    } else if (n == 1) {
+      throw std::bad_alloc();
+    }
+  });
+  Status s1, s2, s3;
+  bool threw = false;
+  auto append = [&](std::uint64_t seq, Status* out) {
+    try {
+      *out = st->appendBatch(k, {seq, static_cast<std::int64_t>(seq), "x"});
+    } catch (...) {
+      threw = true;  // an exception out of the store is a failure too
+      *out = Status(StatusCode::kInternal, "threw");
+    }
+    returned.arrive();
+  };
+  std::thread t1(append, 1, &s1);
+  held.waitFor(1);
+  std::thread t2(append, 2, &s2);
+  std::thread t3(append, 3, &s3);
+  queued.waitFor(3);
+  release.open();  // 1 commits; then 2 and 3 form a group whose commit throws
+  if (!returned.waitFor(3, 60.0)) {
+    ADD_FAILURE() << "an append of the group whose commit threw never returned";
+    t1.detach();
+    t2.detach();
+    t3.detach();
+    (void)s.value().release();
+    return;
+  }
+  t1.join();
+  t2.join();
+  t3.join();
+  EXPECT_FALSE(threw);
+  EXPECT_TRUE(s1.ok()) << s1.toString();
+  EXPECT_FALSE(s2.ok());
+  EXPECT_FALSE(s3.ok());
+  EXPECT_FALSE(SqliteStoreTestPeer::committing(*st));
+  const Status s4 = st->appendBatch(k, {4, 4, "x"});  // the store still works
+  EXPECT_TRUE(s4.ok()) << s4.toString();
+  Result<std::vector<StoredSession>> all = st->loadAll();
+  ASSERT_TRUE(all.ok()) << all.status().toString();
+  ASSERT_EQ(all->size(), 1u);
+  ASSERT_EQ(all.value()[0].batches.size(), 2u);  // 2 and 3 rolled back
+  EXPECT_EQ(all.value()[0].batches[0].seq, 1u);
+  EXPECT_EQ(all.value()[0].batches[1].seq, 4u);
+}
+
+// A value a statement cannot bind (here longer than the connection's length
+// limit) is an error naming the statement and the parameter, not a row
+// written with a NULL in its place or a misleading constraint message.
+TEST(SqliteStore, BindFailuresNameTheStatementAndParameter) {
+  TempDir dir("bind");
+  ASSERT_FALSE(dir.path().empty());
+  Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+  ASSERT_TRUE(s.ok()) << s.status().toString();
+  SqliteStore& st = *s.value();
+  SqliteStoreTestPeer::limitValueBytes(st, 64);
+  Result<std::int64_t> c = st.createSession("v", std::string(100, 'x'), 1);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("create session: cannot bind spec_json"), std::string::npos)
+      << c.status().toString();
+  EXPECT_NE(c.status().message().find("too big"), std::string::npos) << c.status().toString();
+  EXPECT_EQ(c.status().code(), StatusCode::kInvalidArgument);
+  const std::int64_t k = st.createSession("v", "{}", 1).value();
+  const Status a = st.appendBatch(k, {1, 1, std::string(100, 'p')});
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.message().find("append batch: cannot bind payload"), std::string::npos) << a.toString();
+  EXPECT_EQ(a.code(), StatusCode::kInvalidArgument);
+  EXPECT_TRUE(st.appendBatch(k, {2, 2, "small"}).ok());
+  Result<std::vector<StoredSession>> all = st.loadAll();
+  ASSERT_TRUE(all.ok());
+  ASSERT_EQ(all->size(), 1u);
+  ASSERT_EQ(all.value()[0].batches.size(), 1u);
+  EXPECT_EQ(all.value()[0].batches[0].seq, 2u);
+}
+
 // --- recovery through the service ---
 
 struct Run {
@@ -212,13 +422,13 @@ ServerConfig recoveryConfig() {
   return c;
 }
 
-std::unique_ptr<Service> openService(const std::string& dir, const ServerConfig& c) {
+std::unique_ptr<Service> openService(const std::string& dir, const ServerConfig& c, Logger* logger = nullptr) {
   Result<std::unique_ptr<SqliteStore>> s = SqliteStore::open(dir, {SqliteStoreOptions::Sync::kNormal, 2.0});
   if (!s.ok()) {
     ADD_FAILURE() << s.status().toString();
     return nullptr;
   }
-  auto svc = std::make_unique<Service>(c, nullptr, std::move(s.value()));
+  auto svc = std::make_unique<Service>(c, logger, std::move(s.value()));
   const Status r = svc->recover();
   EXPECT_TRUE(r.ok()) << r.toString();
   return svc;
@@ -329,6 +539,175 @@ TEST(ServiceRecovery, RetentionPrunesEndedSessions) {
   EXPECT_TRUE(st.value()->loadAll()->empty());
 }
 
+// The fields of the first log line with this event, written to f.
+nlohmann::json logged(std::FILE* f, const std::string& event) {
+  std::fflush(f);
+  std::rewind(f);
+  char line[4096];
+  while (std::fgets(line, sizeof line, f) != nullptr) {
+    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    if (j.is_object() && j.value("event", "") == event) return j;
+  }
+  return nlohmann::json();
+}
+
+// Two open rows of one vehicle (a session a crash left open, and a create of
+// the same vehicle that came after it): recovery continues the newest (the
+// one created last), marks the older one ended and says so in the log.
+TEST(ServiceRecovery, TwoOpenRowsOfOneVehicleKeepTheNewest) {
+  TempDir dir("twoopen");
+  ASSERT_FALSE(dir.path().empty());
+  const sim::SimData d = sim::simulate(testing::urbanSim(11, 5.0));
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  ASSERT_GE(batches.size(), 6u);
+  ServerConfig c = recoveryConfig();
+  SessionSpec spec;
+  spec.vehicle_id = "car";
+  spec.options_json = io::estimatorOptionsToJson(testing::matchedOptions(d));
+  {
+    std::unique_ptr<Service> s = openService(dir.path(), c);
+    ASSERT_TRUE(s);
+    ASSERT_TRUE(s->createSession(spec).ok());
+    for (std::size_t i = 0; i < 3; ++i) ASSERT_TRUE(s->ingest("car", batches[i]).ok());
+  }  // shut down: its row stays open
+  {
+    Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path());
+    ASSERT_TRUE(st.ok()) << st.status().toString();
+    Result<std::vector<StoredSession>> rows = st.value()->loadAll();
+    ASSERT_TRUE(rows.ok());
+    ASSERT_EQ(rows->size(), 1u);
+    const StoredSession older = rows.value()[0];
+    Result<std::int64_t> newer = st.value()->createSession("car", older.spec_json, older.created_utc_ns + 1);
+    ASSERT_TRUE(newer.ok());
+    for (std::size_t i = 0; i < 6; ++i) {
+      const StoredBatch stored{batches[i].seq, 1000 + static_cast<std::int64_t>(i), encodeBatch(batches[i])};
+      ASSERT_TRUE(st.value()->appendBatch(newer.value(), stored).ok());
+    }
+  }
+  std::FILE* log_file = std::tmpfile();
+  ASSERT_NE(log_file, nullptr);
+  {
+    Logger logger(LogLevel::kInfo, log_file);
+    std::unique_ptr<Service> s = openService(dir.path(), c, &logger);
+    ASSERT_TRUE(s);
+    Outcome<SessionInfo> info = s->getSession("car");
+    ASSERT_TRUE(info.ok()) << info.error().message;
+    EXPECT_EQ(info->last_seq, batches[5].seq);  // the newer row's
+    const nlohmann::json superseded = logged(log_file, "session_superseded");
+    EXPECT_TRUE(superseded.is_object()) << "recovery does not say it ended the older row";
+  }
+  std::fclose(log_file);
+  Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path());
+  ASSERT_TRUE(st.ok());
+  Result<std::vector<StoredSession>> rows = st.value()->loadAll();
+  ASSERT_TRUE(rows.ok());
+  ASSERT_EQ(rows->size(), 2u);
+  EXPECT_TRUE(rows.value()[0].ended_utc_ns.has_value());  // the older: ended
+  EXPECT_FALSE(rows.value()[1].ended_utc_ns.has_value());
+}
+
+// Recovery replays only the open sessions: an ended one (deleted or
+// idle-closed, kept until retention_s) is rebuilt from its stored batches the
+// first time its trajectory is asked for, so start-up time does not grow with
+// the ended sessions retained.
+TEST(ServiceRecovery, EndedSessionsAreNotReplayedAtStart) {
+  TempDir dir("ended");
+  ASSERT_FALSE(dir.path().empty());
+  const sim::SimData d = sim::simulate(testing::urbanSim(13, 15.0));
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  ASSERT_GE(batches.size(), 30u);
+  ServerConfig c = recoveryConfig();
+  SessionSpec v, w;
+  v.vehicle_id = "v";
+  v.options_json = io::estimatorOptionsToJson(testing::matchedOptions(d));
+  w = v;
+  w.vehicle_id = "w";
+  std::vector<EstimateOut> sm_v, rt_v, rt_w, sm_w_ended;
+  const std::size_t w_open = batches.size() / 2;
+  {
+    std::unique_ptr<Service> s = openService(dir.path(), c);
+    ASSERT_TRUE(s);
+    for (std::size_t round = 0; round < 3; ++round) {  // v: three sessions, each shorter, all ended
+      ASSERT_TRUE(s->createSession(v).ok());
+      for (std::size_t i = 0; i < batches.size() - 5 * round; ++i) ASSERT_TRUE(s->ingest("v", batches[i]).ok());
+      ASSERT_TRUE(s->deleteSession("v").ok());
+    }
+    sm_v = all(*s, "v", TrajectoryKind::kSmoothed);  // the last one's
+    rt_v = all(*s, "v", TrajectoryKind::kRealtime);
+    ASSERT_FALSE(sm_v.empty());
+    ASSERT_TRUE(s->createSession(w).ok());  // w: one ended, one open
+    for (const IngestBatch& b : batches) ASSERT_TRUE(s->ingest("w", b).ok());
+    ASSERT_TRUE(s->deleteSession("w").ok());
+    sm_w_ended = all(*s, "w", TrajectoryKind::kSmoothed);
+    ASSERT_TRUE(s->createSession(w).ok());
+    for (std::size_t i = 0; i < w_open; ++i) ASSERT_TRUE(s->ingest("w", batches[i]).ok());
+    rt_w = all(*s, "w", TrajectoryKind::kRealtime);
+  }
+  std::FILE* log_file = std::tmpfile();
+  ASSERT_NE(log_file, nullptr);
+  Logger logger(LogLevel::kInfo, log_file);
+  std::unique_ptr<Service> s = openService(dir.path(), c, &logger);
+  ASSERT_TRUE(s);
+  const nlohmann::json r = logged(log_file, "sessions_recovered");
+  ASSERT_TRUE(r.is_object());
+  EXPECT_EQ(r.value("open", -1), 1);
+  EXPECT_EQ(r.value("batches", std::size_t{0}), w_open) << "ended sessions were replayed at start";
+  // Queryable as before the restart, the newest ended session of a vehicle.
+  expectSame(all(*s, "v", TrajectoryKind::kSmoothed), sm_v);
+  expectSame(all(*s, "v", TrajectoryKind::kRealtime), rt_v);
+  expectSame(all(*s, "v", TrajectoryKind::kSmoothed), sm_v);  // built once, kept
+  expectSame(all(*s, "w", TrajectoryKind::kRealtime), rt_w);  // the open one
+  // Deleted again: its trajectory replaces the older ended one's.
+  ASSERT_TRUE(s->deleteSession("w").ok());
+  EXPECT_LT(all(*s, "w", TrajectoryKind::kSmoothed).size(), sm_w_ended.size());
+  s.reset();  // it logs until it is gone
+  std::fclose(log_file);
+}
+
+// Start-up time with many ended sessions in the store (docs/server.md,
+// Durability): run by hand with --gtest_also_run_disabled_tests.
+TEST(ServiceRecovery, DISABLED_StartUpTimeWithManyEndedSessions) {
+  TempDir dir("startup");
+  ASSERT_FALSE(dir.path().empty());
+  constexpr int kVehicles = 20, kSessionsPerVehicle = 3;
+  const sim::SimData d = sim::simulate(testing::urbanSim(17, 60.0));
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  nlohmann::json spec;
+  spec["options"] = nlohmann::json::parse(io::estimatorOptionsToJson(testing::matchedOptions(d)));
+  spec["late_tolerance_s"] = 0.0;
+  spec["idle_timeout_s"] = 60.0;
+  std::vector<std::string> payloads;
+  for (const IngestBatch& b : batches) payloads.push_back(encodeBatch(b));
+  {
+    Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+    ASSERT_TRUE(st.ok());
+    const std::int64_t now_ns = static_cast<std::int64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+            .count());
+    std::int64_t t = now_ns - 3600'000'000'000LL;
+    for (int r = 0; r < kSessionsPerVehicle; ++r) {
+      for (int v = 0; v < kVehicles; ++v) {
+        const std::int64_t key = st.value()->createSession("car-" + std::to_string(v), spec.dump(), ++t).value();
+        for (std::size_t i = 0; i < batches.size(); ++i) {
+          ASSERT_TRUE(st.value()->appendBatch(key, {batches[i].seq, t, payloads[i]}).ok());
+        }
+        ASSERT_TRUE(st.value()->markEnded(key, ++t).ok());
+      }
+    }
+  }
+  ServerConfig c = recoveryConfig();
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<Service> s = openService(dir.path(), c);
+  const double recover_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(s);
+  const auto t1 = std::chrono::steady_clock::now();
+  EXPECT_FALSE(all(*s, "car-0", TrajectoryKind::kSmoothed).empty());
+  const double first_query_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  std::printf("%d ended sessions (%d vehicles x %d) of %zu batches each: recover %.2f s, first query %.2f s\n",
+              kVehicles * kSessionsPerVehicle, kVehicles, kSessionsPerVehicle, batches.size(), recover_s,
+              first_query_s);
+}
+
 // A store whose writes fail on demand (a full disk, a yanked volume).
 class FailingStore final : public SessionStore {
  public:
@@ -345,6 +724,7 @@ class FailingStore final : public SessionStore {
   Status markEnded(std::int64_t, std::int64_t) override { return Status::Ok(); }
   Status eraseSession(std::int64_t) override { return Status::Ok(); }
   Result<std::vector<StoredSession>> loadAll() override { return std::vector<StoredSession>{}; }
+  Result<StoredSession> loadSession(std::int64_t) override { return Status(StatusCode::kNotFound, "none"); }
   Result<std::size_t> pruneEndedBefore(std::int64_t) override { return std::size_t{0}; }
   Counters counters() const override { return counters_; }
 
@@ -382,6 +762,70 @@ TEST(ServiceRecovery, StoreWriteFailuresAre503AndChangeNothing) {
   EXPECT_FALSE(retried->duplicate);
   EXPECT_EQ(s.getSession("v")->last_seq, 2u);
   EXPECT_EQ(store->counters().batches_written, 2u);
+}
+
+// The real store, with its creates held until two meet (or a bound passes)
+// and its erases failing (a full disk): what a lost create race leaves behind.
+class MeetingStore final : public SessionStore {
+ public:
+  explicit MeetingStore(std::unique_ptr<SqliteStore> inner) : inner_(std::move(inner)) {}
+  Result<std::int64_t> createSession(const std::string& id, const std::string& spec, std::int64_t t) override {
+    creates_.arrive();
+    (void)creates_.waitFor(2, 1.0);
+    return inner_->createSession(id, spec, t);
+  }
+  Status appendBatch(std::int64_t key, const StoredBatch& b) override { return inner_->appendBatch(key, b); }
+  Status markEnded(std::int64_t key, std::int64_t t) override { return inner_->markEnded(key, t); }
+  Status eraseSession(std::int64_t) override { return Status(StatusCode::kIoError, "disk full"); }
+  Result<std::vector<StoredSession>> loadAll() override { return inner_->loadAll(); }
+  Result<StoredSession> loadSession(std::int64_t key) override { return inner_->loadSession(key); }
+  Result<std::size_t> pruneEndedBefore(std::int64_t t) override { return inner_->pruneEndedBefore(t); }
+  Counters counters() const override { return inner_->counters(); }
+
+ private:
+  std::unique_ptr<SqliteStore> inner_;
+  Gate creates_;
+};
+
+// Two creates of one vehicle at once: one wins, the other is a 409 that
+// wrote nothing, so no second open row exists for recovery to prefer over
+// the winner's (an erase of the loser's row can fail).
+TEST(ServiceRecovery, ConcurrentCreatesOfOneVehicleStoreOneRow) {
+  TempDir dir("race");
+  ASSERT_FALSE(dir.path().empty());
+  const sim::SimData d = sim::simulate(testing::urbanSim(5, 5.0));
+  const std::vector<IngestBatch> batches = testing::makeBatches(d, 10);
+  SessionSpec spec;
+  spec.vehicle_id = "car";
+  spec.options_json = io::estimatorOptionsToJson(testing::matchedOptions(d));
+  const ServerConfig c = recoveryConfig();
+  {
+    Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
+    ASSERT_TRUE(st.ok()) << st.status().toString();
+    Service s(c, nullptr, std::make_unique<MeetingStore>(std::move(st.value())));
+    ASSERT_TRUE(s.recover().ok());
+    Outcome<SessionInfo> first = makeError(ErrorKind::kInternal, "not run");
+    Outcome<SessionInfo> second = makeError(ErrorKind::kInternal, "not run");
+    std::thread t1([&] { first = s.createSession(spec); });
+    std::thread t2([&] { second = s.createSession(spec); });
+    t1.join();
+    t2.join();
+    ASSERT_NE(first.ok(), second.ok());
+    EXPECT_EQ((first.ok() ? second : first).error().kind, ErrorKind::kConflict);
+    ASSERT_TRUE(s.ingest("car", batches[0]).ok());
+  }
+  {
+    Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path());
+    ASSERT_TRUE(st.ok()) << st.status().toString();
+    Result<std::vector<StoredSession>> rows = st.value()->loadAll();
+    ASSERT_TRUE(rows.ok());
+    EXPECT_EQ(rows->size(), 1u);
+  }
+  std::unique_ptr<Service> s = openService(dir.path(), c);
+  ASSERT_TRUE(s);
+  Outcome<SessionInfo> info = s->getSession("car");
+  ASSERT_TRUE(info.ok()) << info.error().message;
+  EXPECT_EQ(info->last_seq, batches[0].seq);  // the winner's batch
 }
 
 }  // namespace

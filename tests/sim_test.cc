@@ -1,4 +1,4 @@
-// Tests of the simulator (tests/sim): the analytic trajectory is consistent
+// Tests of the simulator (sim/): the analytic trajectory is consistent
 // (p, v, a, R, w_b are derivatives of each other, smooth), the ideal IMU
 // integrates back to the truth, noise has the requested statistics, and the
 // GNSS stream honours outages, outliers, lever arm and reported sigmas.

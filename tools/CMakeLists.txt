@@ -17,3 +17,7 @@ target_link_libraries(rtfgo-replay PRIVATE rtfgo::replay nlohmann_json::nlohmann
 # Plotting (gnuplot PNG) and the experiment runner (rtfgo-experiments).
 add_subdirectory(plot)
 add_subdirectory(experiments)
+
+# Allan deviation of a static IMU log -> the "imu_datasheet" noise figures.
+add_executable(rtfgo-allan allan/main.cc)
+target_link_libraries(rtfgo-allan PRIVATE rtfgo::eval rtfgo::io nlohmann_json::nlohmann_json rtfgo_warnings)

@@ -21,6 +21,8 @@ struct ImuNoise {
   double accel_bias_rw_mps3_sqrthz = 1.0e-4;   // accel bias random walk, m/s^3/sqrt(Hz)
   double gyro_bias_prior_radps = 3.5e-3;       // turn-on gyro bias sigma, rad/s
   double accel_bias_prior_mps2 = 0.05;         // turn-on accel bias sigma, m/s^2
+  double bias_tau_s =
+      0.0;  // Gauss-Markov correlation time of both biases (the *_bias_rw densities drive it), s; 0 = random walk
 };
 
 enum class RobustLoss { kNone, kHuber, kCauchy };
@@ -31,7 +33,7 @@ struct EstimatorOptions {
   Eigen::Vector3d l_b_ant_m = Eigen::Vector3d::Zero();     // antenna lever arm, body frame, m
   Eigen::Vector3d l_b_out_m = Eigen::Vector3d::Zero();     // output reference point lever arm, body frame, m (0 = IMU)
   Eigen::Matrix3d R_v_b = Eigen::Matrix3d::Identity();      // body -> vehicle FRD rotation
-  bool earth_rotation = false;            // compensate Earth rotation in preintegration
+  bool earth_rotation = false;  // Earth-fixed physics: Earth rate, Coriolis, normal gravity (estimator/earth_model.h)
   bool estimate_lever_arm = false;        // estimate l_b_ant_m online (one block; prior l_b_ant_m +- lever_arm_sigma_m)
   double lever_arm_sigma_m = 0.5;         // per-axis prior sigma of the estimated lever arm, m
   double time_offset_s = 0.0;             // IMU-to-GNSS time offset t_d: IMU stamp minus GNSS time of the same instant, s (|t_d| <= 1)
