@@ -1,9 +1,6 @@
 # rtfgo::io - dataset/file formats (CSV, RTKLIB .pos, NMEA, dataset.json) and
 # JSON config parsing. Depends on the core's public types, never the reverse.
 file(GLOB RTFGO_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
-if(NOT RTFGO_IO_SOURCES)
-  return()  # folder not populated yet
-endif()
 # The IMU presets (config/imu-presets/*.json) compiled in as text, so a preset
 # needs no install path (io/imu_presets.h); editing one re-runs CMake.
 set(RTFGO_IMU_PRESETS consumer industrial tactical navigation)

@@ -10,7 +10,7 @@
 
 #include "estimator/imu_buffer.h"
 #include "estimator/preintegration.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 namespace rtfgo {
 namespace {

@@ -1,5 +1,5 @@
 // A tactical-grade IMU in the full physics of an Earth-fixed frame (Earth rate,
-// Coriolis, normal gravity at the point: tests/sim with earth_rate and
+// Coriolis, normal gravity at the point: sim/ with earth_rate and
 // wgs84_gravity), 60 s GNSS outages every 150 s at 15 m/s. The estimator runs its
 // default options with the tactical preset (which bridges 90 s), and the
 // Earth-fixed physics on (the preset's) or off (EstimatorOptions::earth_rotation,
@@ -15,7 +15,7 @@
 
 #include "io/imu_presets.h"
 #include "rtfgo/estimator.h"
-#include "tests/sim/simulator.h"
+#include "sim/simulator.h"
 
 namespace rtfgo {
 namespace {

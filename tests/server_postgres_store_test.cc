@@ -131,25 +131,40 @@ TEST_P(StoreContract, AppendLoadEndPruneErase) {
   EXPECT_EQ(a.created_utc_ns, 100);
   ASSERT_TRUE(a.ended_utc_ns.has_value());
   EXPECT_EQ(*a.ended_utc_ns, 1000);
-  ASSERT_EQ(a.batches.size(), 3u);
-  EXPECT_EQ(a.batches[0].payload, "one");
-  EXPECT_EQ(a.batches[0].receive_utc_ns, 11);
-  EXPECT_EQ(a.batches[1].seq, std::numeric_limits<std::uint64_t>::max());
-  EXPECT_EQ(a.batches[1].receive_utc_ns, -13);
-  EXPECT_EQ(a.batches[2].seq, 2u);
-  EXPECT_EQ(all.value()[1].batches.at(0).payload, std::string("b\0b", 3));
-  EXPECT_EQ(all.value()[2].batches.at(0).payload, std::string(100000, '\xff'));
+  // loadAll gives an ended session without its batches; loadSession has them.
+  EXPECT_TRUE(a.batches.empty());
+  EXPECT_TRUE(all.value()[1].batches.empty());
+  Result<StoredSession> a_full = st->loadSession(a.key);
+  ASSERT_TRUE(a_full.ok()) << a_full.status().toString();
+  EXPECT_EQ(a_full->vehicle_id, "car-a");
+  EXPECT_EQ(a_full->spec_json, R"({"x":1})");
+  EXPECT_EQ(a_full->created_utc_ns, 100);
+  ASSERT_TRUE(a_full->ended_utc_ns.has_value());
+  EXPECT_EQ(*a_full->ended_utc_ns, 1000);
+  ASSERT_EQ(a_full->batches.size(), 3u);
+  EXPECT_EQ(a_full->batches[0].payload, "one");
+  EXPECT_EQ(a_full->batches[0].receive_utc_ns, 11);
+  EXPECT_EQ(a_full->batches[1].seq, std::numeric_limits<std::uint64_t>::max());
+  EXPECT_EQ(a_full->batches[1].receive_utc_ns, -13);
+  EXPECT_EQ(a_full->batches[2].seq, 2u);
+  Result<StoredSession> b_full = st->loadSession(all.value()[1].key);
+  ASSERT_TRUE(b_full.ok()) << b_full.status().toString();
+  EXPECT_EQ(b_full->batches.at(0).payload, std::string("b\0b", 3));
+  EXPECT_EQ(all.value()[2].batches.at(0).payload, std::string(100000, '\xff'));  // open: loaded with it
   EXPECT_FALSE(all.value()[2].ended_utc_ns.has_value());
 
   Result<std::size_t> pruned = st->pruneEndedBefore(2000);  // car-a (ended 1000) only
   ASSERT_TRUE(pruned.ok());
   EXPECT_EQ(pruned.value(), 1u);
+  const std::int64_t a_key = a.key;
   ASSERT_TRUE(st->eraseSession(all.value()[2].key).ok());
   all = st->loadAll();
   ASSERT_TRUE(all.ok());
   ASSERT_EQ(all->size(), 1u);
   EXPECT_EQ(all.value()[0].vehicle_id, "car-b");
-  EXPECT_EQ(all.value()[0].batches.size(), 1u);
+  EXPECT_TRUE(all.value()[0].batches.empty());  // ended
+  EXPECT_EQ(st->loadSession(all.value()[0].key).value().batches.size(), 1u);
+  EXPECT_EQ(st->loadSession(a_key).status().code(), StatusCode::kNotFound);  // pruned
   EXPECT_EQ(st->pruneEndedBefore(0).value(), 0u);
 }
 

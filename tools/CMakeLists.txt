@@ -1,3 +1,10 @@
+# The network sandbox of the test programs (tools/common/netns.h): the DDS tests
+# and rtfgo-load; no shipped library links it.
+add_library(rtfgo_netns common/netns.cc)
+add_library(rtfgo::netns ALIAS rtfgo_netns)
+target_include_directories(rtfgo_netns PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rtfgo_netns PRIVATE rtfgo_warnings)
+
 # The replay engine is a library so tests and benchmarks run it in-process.
 add_library(rtfgo_replay replay/replay.cc)
 add_library(rtfgo::replay ALIAS rtfgo_replay)
@@ -9,9 +16,7 @@ target_link_libraries(rtfgo-replay PRIVATE rtfgo::replay nlohmann_json::nlohmann
 
 # Plotting (gnuplot PNG) and the experiment runner (rtfgo-experiments).
 add_subdirectory(plot)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/experiments/CMakeLists.txt)
-  add_subdirectory(experiments)
-endif()
+add_subdirectory(experiments)
 
 # Allan deviation of a static IMU log -> the "imu_datasheet" noise figures.
 add_executable(rtfgo-allan allan/main.cc)
