@@ -85,10 +85,13 @@ NoiseFields applyNoiseKeys(const json& obj, const std::string& set, ImuNoise* n,
       if (has_a) n->accel_bias_prior_mps2 = a;
       if (!has_g || !has_a) warn->push_back(set + ".turn_on_bias_sigma: gyro_radps/accel_mps2 missing or invalid");
       f.turn_on = has_g || has_a;
-    } else if (key == "gyro_bias_instability_gauss_markov") {
-      gyro_gm_var = gaussMarkovRwVariance(val, "sigma_radps", set + "." + key, warn);
-    } else if (key == "accel_bias_instability_gauss_markov") {
-      accel_gm_var = gaussMarkovRwVariance(val, "sigma_mps2", set + "." + key, warn);
+    } else if (key == "gyro_bias_instability_gauss_markov" || key == "accel_bias_instability_gauss_markov") {
+      std::string where = set;
+      where += '.';
+      where += key;
+      const bool gyro = key[0] == 'g';
+      (gyro ? gyro_gm_var : accel_gm_var) =
+          gaussMarkovRwVariance(val, gyro ? "sigma_radps" : "sigma_mps2", where, warn);
     }
   }
   if (gyro_gm_var > 0.0) {

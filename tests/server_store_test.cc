@@ -545,7 +545,7 @@ nlohmann::json logged(std::FILE* f, const std::string& event) {
   std::rewind(f);
   char line[4096];
   while (std::fgets(line, sizeof line, f) != nullptr) {
-    const nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+    nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
     if (j.is_object() && j.value("event", "") == event) return j;
   }
   return nlohmann::json();
@@ -677,6 +677,7 @@ TEST(ServiceRecovery, DISABLED_StartUpTimeWithManyEndedSessions) {
   spec["late_tolerance_s"] = 0.0;
   spec["idle_timeout_s"] = 60.0;
   std::vector<std::string> payloads;
+  payloads.reserve(batches.size());
   for (const IngestBatch& b : batches) payloads.push_back(encodeBatch(b));
   {
     Result<std::unique_ptr<SqliteStore>> st = SqliteStore::open(dir.path(), {SqliteStoreOptions::Sync::kNormal, 2.0});
