@@ -15,13 +15,25 @@
 namespace rtfgo {
 
 void Estimator::Impl::process(std::vector<UpdateSummary>* out) {
-  while (!pending.empty() && !imu.empty() && imu.newest() >= pending.front().t_ns) {
-    const GnssFix fix = pending.front();
-    pending.pop_front();
-    processFix(fix, out);
+  // Fixes and satellite epochs in time order, each once the IMU has reached it.
+  for (;;) {
+    const TimeNs t_fix = pending.empty() ? std::numeric_limits<TimeNs>::max() : pending.front().t_ns;
+    const TimeNs t_sat =
+        pending_satellites.empty() ? std::numeric_limits<TimeNs>::max() : pending_satellites.front().t_ns;
+    const TimeNs t = std::min(t_fix, t_sat);
+    if (t == std::numeric_limits<TimeNs>::max() || imu.empty() || imu.newest() < t) break;
+    if (t_fix <= t_sat) {
+      const GnssFix fix = pending.front();
+      pending.pop_front();
+      processFix(fix, out);
+    } else {
+      const gnss::SatelliteEpoch epoch = std::move(pending_satellites.front());
+      pending_satellites.pop_front();
+      processSatellites(epoch, out);
+    }
   }
-  // Outage nodes only when no fix is waiting and the IMU is well past the next epoch.
-  if (pending.empty() && !imu.empty()) addOutageNodes(imu.newest(), out);
+  // Outage nodes only when no GNSS epoch is waiting and the IMU is well past the next epoch.
+  if (pending.empty() && pending_satellites.empty() && !imu.empty()) addOutageNodes(imu.newest(), out);
 }
 
 Estimator::Estimator(const EstimatorOptions& options) : impl_(std::make_unique<Impl>(options)) {}
@@ -72,6 +84,22 @@ Result<std::vector<UpdateSummary>> Estimator::addGnss(const GnssFix& fix) {
   m.finished_at.reset();
   m.last_fix_t_ns = fix.t_ns;
   m.pending.push_back(fix);
+  std::vector<UpdateSummary> out;
+  m.process(&out);
+  return out;
+}
+
+Result<std::vector<UpdateSummary>> Estimator::addSatellites(const gnss::SatelliteEpoch& epoch) {
+  Impl& m = *impl_;
+  Status bad = checkSatelliteEpoch(epoch, m.last_satellite_t_ns != std::numeric_limits<TimeNs>::min(),
+                                   m.last_satellite_t_ns);
+  if (!bad.ok()) {
+    ++m.counters.gnss_rejected_input;
+    return bad;
+  }
+  m.finished_at.reset();
+  m.last_satellite_t_ns = epoch.t_ns;
+  m.pending_satellites.push_back(epoch);
   std::vector<UpdateSummary> out;
   m.process(&out);
   return out;

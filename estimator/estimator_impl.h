@@ -81,6 +81,12 @@ struct Estimator::Impl {
   // estimator.cc
   void process(std::vector<UpdateSummary>* out);
 
+  // estimator_satellites.cc
+  void processSatellites(const gnss::SatelliteEpoch& epoch, std::vector<UpdateSummary>* out);
+  std::deque<gnss::SatelliteEpoch> pending_satellites;
+  TimeNs last_satellite_t_ns = std::numeric_limits<TimeNs>::min();  // newest satellite epoch received
+  int disputed_satellite_epochs = 0;  // consecutive epochs whose satellites mostly failed the screen
+
   // estimator_fix.cc
   void processFix(const GnssFix& fix, std::vector<UpdateSummary>* out);
   GnssMeasurement applyFix(const GnssFix& fix, std::vector<UpdateSummary>* out);
@@ -96,7 +102,8 @@ struct Estimator::Impl {
 
   // estimator_nodes.cc
   void addNode(TimeNs t_ns, const std::optional<GnssMeasurement>& gnss, bool is_gnss_epoch, UpdateSummary* summary,
-               std::shared_ptr<Preintegration> pre = nullptr);
+               std::shared_ptr<Preintegration> pre = nullptr,
+               std::shared_ptr<const SatelliteRows> satellites = nullptr);
   void addOutageNodes(TimeNs until_ns, std::vector<UpdateSummary>* out);
   bool silentTooLong(TimeNs t_ns) const;
   Eigen::Vector3d earthRateBody() const;

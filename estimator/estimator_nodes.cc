@@ -15,8 +15,10 @@ namespace rtfgo {
 // `pre` is the preintegration from the newest node to t_ns when the caller has it
 // already (the gate of a GNSS epoch); otherwise it is computed here.
 void Estimator::Impl::addNode(TimeNs t_ns, const std::optional<GnssMeasurement>& gnss, bool is_gnss_epoch,
-                              UpdateSummary* summary, std::shared_ptr<Preintegration> pre) {
+                              UpdateSummary* summary, std::shared_ptr<Preintegration> pre,
+                              std::shared_ptr<const SatelliteRows> satellites) {
   NodeInput in;
+  in.satellites = std::move(satellites);
   in.t_ns = t_ns;
   in.pre = pre ? std::move(pre) : preintegrate(t_ns);
   in.gnss = gnss;
@@ -27,7 +29,7 @@ void Estimator::Impl::addNode(TimeNs t_ns, const std::optional<GnssMeasurement>&
   smoother->addNode(in, summary);
   ++counters.nodes;
   if (summary->robust_window) ++counters.robust_window_updates;
-  newest_node_fused = gnss.has_value();
+  newest_node_fused = gnss.has_value() || (in.satellites && !in.satellites->empty());
   summary->t_ns = t_ns;
   summary->from_gnss = is_gnss_epoch;
   last_summary = *summary;

@@ -63,6 +63,26 @@ Eigen::Matrix3d LocalFrame::R_w_enuAt(double lat_deg, double lon_deg) const {
   return R_ecef_enu(lat0_deg_, lon0_deg_).transpose() * R_ecef_enu(lat_deg, lon_deg);
 }
 
+Eigen::Matrix3d LocalFrame::R_w_e() const { return R_ecef_enu(lat0_deg_, lon0_deg_).transpose(); }
+
+Eigen::Vector3d LocalFrame::fromEcef(const Eigen::Vector3d& p_e_m) const {
+  return R_w_e() * (p_e_m - llhToEcef(lat0_deg_, lon0_deg_, h0_m_));
+}
+
+Eigen::Vector3d LocalFrame::toEcef(const Eigen::Vector3d& p_w_m) const {
+  return llhToEcef(lat0_deg_, lon0_deg_, h0_m_) + R_w_e().transpose() * p_w_m;
+}
+
+Eigen::Vector3d llhToEcef(double lat_deg, double lon_deg, double h_m) {
+  Eigen::Vector3d p;
+  GeographicLib::Geocentric::WGS84().Forward(lat_deg, lon_deg, h_m, p.x(), p.y(), p.z());
+  return p;
+}
+
+void ecefToLlh(const Eigen::Vector3d& p_e_m, double* lat_deg, double* lon_deg, double* h_m) {
+  GeographicLib::Geocentric::WGS84().Reverse(p_e_m.x(), p_e_m.y(), p_e_m.z(), *lat_deg, *lon_deg, *h_m);
+}
+
 double normalGravity(double lat_deg, double h_m) {
   const GeographicLib::NormalGravity& grav = GeographicLib::NormalGravity::WGS84();
   double gy = 0.0, gz = 0.0;

@@ -28,6 +28,10 @@ class LocalFrame {
   // Rotation taking vectors in the ENU frame at (lat, lon) into this frame
   // (≈ I near the origin; used for covariances of distant fixes).
   Eigen::Matrix3d R_w_enuAt(double lat_deg, double lon_deg) const;
+  // ECEF (WGS84, m) <-> this frame: p_w = R_w_e (p_e − p_e_origin), a rigid transform.
+  Eigen::Vector3d fromEcef(const Eigen::Vector3d& p_e_m) const;
+  Eigen::Vector3d toEcef(const Eigen::Vector3d& p_w_m) const;
+  Eigen::Matrix3d R_w_e() const;  // rotates ECEF vectors into this frame
 
  private:
   struct Impl;
@@ -39,6 +43,10 @@ class LocalFrame {
 // WGS84 normal gravity magnitude at latitude/height (Somigliana + free-air via
 // GeographicLib::NormalGravity), m/s^2.
 double normalGravity(double lat_deg, double h_m);
+
+// WGS84 geodetic <-> ECEF, m.
+Eigen::Vector3d llhToEcef(double lat_deg, double lon_deg, double h_m);
+void ecefToLlh(const Eigen::Vector3d& p_e_m, double* lat_deg, double* lon_deg, double* h_m);
 
 // Earth rotation rate expressed in the ENU frame at latitude lat, rad/s.
 Eigen::Vector3d earthRateEnu(double lat_deg);

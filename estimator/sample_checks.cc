@@ -1,7 +1,9 @@
 #include "estimator/sample_checks.h"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace rtfgo {
 namespace {
@@ -42,6 +44,30 @@ Status checkGnssFix(const GnssFix& fix, bool has_previous, TimeNs previous_t_ns)
   if (has_previous && fix.t_ns <= previous_t_ns) {
     return Status(StatusCode::kOutOfOrder, fix.t_ns == previous_t_ns ? "duplicate GNSS timestamp"
                                                                       : "GNSS fix before the previous fix");
+  }
+  return Status::Ok();
+}
+
+Status checkSatelliteEpoch(const gnss::SatelliteEpoch& epoch, bool has_previous, TimeNs previous_t_ns) {
+  std::vector<gnss::SatelliteId> seen;
+  for (const gnss::SatelliteMeasurement& s : epoch.sats) {
+    const bool finite = std::isfinite(s.pseudorange_m) && s.p_e_sat_m.allFinite() && s.v_e_sat_mps.allFinite() &&
+                        std::isfinite(s.sat_clock_m) && std::isfinite(s.sat_clock_drift_mps) &&
+                        std::isfinite(s.sagnac_m) && std::isfinite(s.iono_m) && std::isfinite(s.tropo_m) &&
+                        !std::isinf(s.range_rate_mps);
+    if (!finite) return Status(StatusCode::kInvalidArgument, "satellite with a non-finite measurement or state");
+    if (!(s.sigma_pr_m > 0.0) || !std::isfinite(s.sigma_pr_m) || !(s.sigma_rr_mps > 0.0) ||
+        !std::isfinite(s.sigma_rr_mps)) {
+      return Status(StatusCode::kInvalidArgument, "satellite sigma not positive and finite");
+    }
+    if (std::find(seen.begin(), seen.end(), s.sat) != seen.end()) {
+      return Status(StatusCode::kInvalidArgument, "satellite repeated in one epoch");
+    }
+    seen.push_back(s.sat);
+  }
+  if (has_previous && epoch.t_ns <= previous_t_ns) {
+    return Status(StatusCode::kOutOfOrder, epoch.t_ns == previous_t_ns ? "duplicate satellite epoch timestamp"
+                                                                        : "satellite epoch before the previous one");
   }
   return Status::Ok();
 }

@@ -207,7 +207,7 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
   node->id = next_id_++;
   node->t_ns = input.t_ns;
   node->is_gnss_epoch = input.is_gnss_epoch;
-  node->has_fix = input.gnss.has_value();
+  node->has_fix = input.gnss.has_value() || (input.satellites && !input.satellites->empty());
   if (input.is_gnss_epoch) ++gnss_epochs_;
   node->gnss_seq = gnss_epochs_;
   NavState x_pred;
@@ -226,6 +226,7 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
   addFactor(new BiasRandomWalkFactor(input.pre->dt_s(), options_.imu), nullptr,
             {{i, BlockKind::kSpeedBias}, {j, BlockKind::kSpeedBias}});
   addUnaryFactors(j, input.gnss, input.zupt, input.w_b_radps);
+  if (input.satellites) addSatelliteFactors(j, *input.satellites, input.w_b_radps);
   reintegrateIfNeeded();
   summary->build_time_s = secondsSince(t_start);
 

@@ -27,6 +27,8 @@
 #include "estimator/chain_solver.h"
 #include "estimator/earth_model.h"
 #include "estimator/factors/linear_prior_factor.h"
+#include "estimator/factors/pseudorange_factor.h"
+#include "estimator/factors/range_rate_factor.h"
 #include "estimator/math/nav_state.h"
 #include "estimator/preintegration.h"
 #include "rtfgo/estimator.h"
@@ -47,6 +49,15 @@ struct GnssMeasurement {
   Eigen::Vector3d w_b_radps = Eigen::Vector3d::Zero();      // rate at the epoch (lever-arm term)
 };
 
+// A tightly coupled epoch, screened (estimator_satellites.cc): pseudoranges with at
+// least one row left after their clocks (or none), range rates of at least two
+// satellites (or none). World frame.
+struct SatelliteRows {
+  std::vector<PseudorangeRow> pseudoranges;
+  std::vector<RangeRateRow> range_rates;
+  bool empty() const { return PseudorangeFactor::residualCount(pseudoranges) <= 0 && range_rates.size() < 2; }
+};
+
 // Everything needed to append one node.
 struct NodeInput {
   TimeNs t_ns = 0;
@@ -55,6 +66,7 @@ struct NodeInput {
   bool zupt = false;                        // stationary at the node
   Eigen::Vector3d w_b_radps = Eigen::Vector3d::Zero();  // bias-corrected body rate at t_ns (NHC point term), rad/s
   bool is_gnss_epoch = false;               // a GNSS epoch (counts for tau), even if the fix was gated
+  std::shared_ptr<const SatelliteRows> satellites;  // tightly coupled measurements (nullptr: none)
 };
 
 // A node as released to the outside world.
@@ -138,6 +150,7 @@ class FixedLagSmoother {
                  std::vector<std::pair<Node*, BlockKind>> blocks, std::shared_ptr<Preintegration> pre = nullptr);
   void addGnssPositionFactor(Node* node, const GnssMeasurement& gnss);
   void addUnaryFactors(Node* node, const std::optional<GnssMeasurement>& gnss, bool zupt, const Eigen::Vector3d& w_b_radps);
+  void addSatelliteFactors(Node* node, const SatelliteRows& rows, const Eigen::Vector3d& w_b_radps);
   void kalmanUpdate(Node* node, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R);
   void reintegrateIfNeeded();
   bool solve(UpdateSummary* summary);

@@ -93,6 +93,45 @@ void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurem
   }
 }
 
+// Pseudorange and range-rate factors of a tightly coupled epoch (screened by the
+// caller), and the filter covariance updated with their Jacobians at the node's
+// prediction (whitened rows: R = I).
+void FixedLagSmoother::addSatelliteFactors(Node* n, const SatelliteRows& rows, const Eigen::Vector3d& w_b_radps) {
+  const Eigen::Vector3d l_b_ant = leverArm();
+  using PoseJacobian = Eigen::Matrix<double, Eigen::Dynamic, kPoseSize, Eigen::RowMajor>;
+  using SbJacobian = Eigen::Matrix<double, Eigen::Dynamic, kSpeedBiasSize, Eigen::RowMajor>;
+  if (PseudorangeFactor::residualCount(rows.pseudoranges) > 0) {
+    auto* f = new PseudorangeFactor(rows.pseudoranges, l_b_ant);
+    const int m = f->num_residuals();
+    Eigen::VectorXd r(m);
+    PoseJacobian J(m, kPoseSize);
+    const double* params[] = {n->pose};
+    double* jac[] = {J.data()};
+    if (f->Evaluate(params, r.data(), jac)) {
+      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(m, 15);
+      H.leftCols<6>() = J.leftCols<6>();  // [δp δθ] (state_layout.h)
+      kalmanUpdate(n, H, Eigen::MatrixXd::Identity(m, m));
+    }
+    addFactor(f, nullptr, {{n, BlockKind::kPose}});
+  }
+  if (rows.range_rates.size() >= 2) {
+    auto* f = new RangeRateFactor(rows.range_rates, l_b_ant, w_b_radps);
+    const int m = f->num_residuals();
+    Eigen::VectorXd r(m);
+    PoseJacobian Jp(m, kPoseSize);
+    SbJacobian Jsb(m, kSpeedBiasSize);
+    const double* params[] = {n->pose, n->sb};
+    double* jac[] = {Jp.data(), Jsb.data()};
+    if (f->Evaluate(params, r.data(), jac)) {
+      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(m, 15);
+      H.leftCols<6>() = Jp.leftCols<6>();
+      H.middleCols<3>(kIdxV) = Jsb.leftCols<3>();
+      kalmanUpdate(n, H, Eigen::MatrixXd::Identity(m, m));
+    }
+    addFactor(f, nullptr, {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}});
+  }
+}
+
 ceres::LossFunction* FixedLagSmoother::makeGnssLoss() const {
   if (options_.gnss_loss == RobustLoss::kHuber) return new ceres::HuberLoss(options_.gnss_loss_scale);
   if (options_.gnss_loss == RobustLoss::kCauchy) return new ceres::CauchyLoss(options_.gnss_loss_scale);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "rtfgo/options.h"
+#include "rtfgo/satellite_measurement.h"
 #include "rtfgo/status.h"
 #include "rtfgo/types.h"
 
@@ -42,6 +43,8 @@ struct UpdateSummary {
   bool reset = false;                 // the session was re-initialized
   std::string reset_reason;
   EstimateStatus status = EstimateStatus::kInitializing;
+  int satellites_used = 0;      // tightly coupled: satellites whose pseudorange or range rate was added
+  int satellites_excluded = 0;  // ... excluded by the per-satellite χ² screen
 };
 
 class Estimator {
@@ -59,6 +62,12 @@ class Estimator {
   // One GNSS fix. Rejected if non-finite, covariance not positive definite, or not after
   // the previous fix. Processed as soon as the IMU stream reaches its time.
   Result<std::vector<UpdateSummary>> addGnss(const GnssFix& fix);
+  // One epoch of satellite measurements (tightly coupled; satellite_measurement.h):
+  // each satellite's pseudorange (and range rate) is a factor of the epoch's node.
+  // Until the session is initialized, single-epoch positions of these epochs start it
+  // as fixes would. Rejected if not after the previous epoch, or if a satellite is
+  // non-finite, repeated or has σ <= 0. Processed once the IMU stream reaches its time.
+  Result<std::vector<UpdateSummary>> addSatellites(const gnss::SatelliteEpoch& epoch);
 
   // Current estimate at t_ns (<= newest IMU time + 0.1 s): the latest optimized state
   // IMU-propagated; kNoSolution more than max_propagation_s after the last accepted fix.

@@ -17,6 +17,9 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <vector>
+
+#include "rtfgo/time.h"
 
 namespace rtfgo::gnss {
 
@@ -50,6 +53,12 @@ struct SatelliteMeasurement {
   double azimuth_rad = 0.0;
   double sigma_pr_m = 3.0;           // code σ from the elevation / C/N0 model, m
   double sigma_rr_mps = 0.1;         // range-rate σ, m/s
+};
+
+// The satellites of one receive epoch (GPS time), the input of the tightly coupled path.
+struct SatelliteEpoch {
+  TimeNs t_ns = 0;
+  std::vector<SatelliteMeasurement> sats;
 };
 
 }  // namespace rtfgo::gnss

@@ -1,0 +1,71 @@
+#include "estimator/satellite_screen.h"
+
+#include <cmath>
+#include <map>
+
+#include "estimator/factors/pseudorange_factor.h"
+
+namespace rtfgo {
+namespace {
+
+// Drops satellites alone in their group.
+void dropLoneSatellites(const std::vector<int>& groups, std::vector<bool>* keep) {
+  std::map<int, int> count;
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    if ((*keep)[i]) ++count[groups[i]];
+  }
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    if ((*keep)[i] && count[groups[i]] < 2) (*keep)[i] = false;
+  }
+}
+
+}  // namespace
+
+SatelliteScreenResult screenSatellites(const Eigen::VectorXd& e, const Eigen::MatrixXd& H,
+                                       const std::vector<int>& groups, const Eigen::VectorXd& inv_sigma,
+                                       const Eigen::MatrixXd& P, double gate_sigma) {
+  SatelliteScreenResult out;
+  const int n = static_cast<int>(e.size());
+  out.keep.assign(n, true);
+  const Eigen::MatrixXd S_full = Eigen::MatrixXd::Identity(n, n) + H * P * H.transpose();
+  for (;;) {
+    dropLoneSatellites(groups, &out.keep);
+    std::vector<int> idx, g;
+    for (int i = 0; i < n; ++i) {
+      if (out.keep[i]) {
+        idx.push_back(i);
+        g.push_back(groups[i]);
+      }
+    }
+    const int m = static_cast<int>(idx.size());
+    if (m == 0) return out;
+    Eigen::VectorXd e_k(m), w_k(m);
+    Eigen::MatrixXd S(m, m);
+    for (int a = 0; a < m; ++a) {
+      e_k(a) = e(idx[a]);
+      w_k(a) = inv_sigma(idx[a]);
+      for (int b = 0; b < m; ++b) S(a, b) = S_full(idx[a], idx[b]);
+    }
+    const Eigen::MatrixXd Q2 = clockNullSpace(g, w_k);
+    const Eigen::MatrixXd M = Q2 * Q2.transpose();
+    const Eigen::VectorXd r = M * e_k;
+    const Eigen::MatrixXd C = M * S * M;
+    int worst = -1;
+    double worst_z = 0.0;
+    for (int a = 0; a < m; ++a) {
+      const double z = C(a, a) > 1e-12 ? std::abs(r(a)) / std::sqrt(C(a, a)) : 0.0;
+      if (z > worst_z) {
+        worst_z = z;
+        worst = a;
+      }
+    }
+    if (worst < 0 || worst_z <= gate_sigma) {
+      out.max_normalized = worst_z;
+      return out;
+    }
+    out.keep[idx[worst]] = false;
+    ++out.excluded;
+  }
+}
+
+}  // namespace rtfgo

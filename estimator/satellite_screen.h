@@ -1,0 +1,32 @@
+// Per-satellite χ² screening of one epoch's tightly coupled measurements against the
+// IMU prediction, before any of them reaches the window (and so before anything is
+// marginalized with them).
+//
+// Input: the whitened innovations e (e_i = (y_i − h_i(x̂))/σ_i), their Jacobian H
+// w.r.t. the 15-dim error state, each satellite's clock group and 1/σ_i (the clock
+// enters e_i as c/σ_i) and the predicted
+// covariance P. The receiver clock of each group is unknown, so the innovations are
+// judged after it is profiled out (factors/pseudorange_factor.h): ẽ = M e with
+// M = Q₂Q₂ᵀ the projection on the complement of the clock columns, whose covariance
+// is C = M (I + H P Hᵀ) M. A satellite fails when |ẽ_i|/√C_ii exceeds the gate; the
+// worst one is excluded and the rest judged again (fault detection and exclusion),
+// while at least one row remains. A satellite alone in its group gives no row and is
+// dropped (its clock absorbs it).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace rtfgo {
+
+struct SatelliteScreenResult {
+  std::vector<bool> keep;        // per satellite
+  int excluded = 0;              // by the test (not counting lone satellites)
+  double max_normalized = 0.0;   // largest |ẽ_i|/√C_ii among the kept, 1
+};
+
+SatelliteScreenResult screenSatellites(const Eigen::VectorXd& e, const Eigen::MatrixXd& H,
+                                       const std::vector<int>& groups, const Eigen::VectorXd& inv_sigma,
+                                       const Eigen::MatrixXd& P, double gate_sigma);
+
+}  // namespace rtfgo
