@@ -170,5 +170,85 @@ TEST(EstimatorTight, ThreeSatellitesInACanyonBeatTheImuAlone) {
   }
 }
 
+// NLOS: in a canyon of six satellites (GPS + BeiDou), runs of 5 s where a
+// satellite's pseudorange carries +20..150 m start at 3 % of the satellite epochs.
+// The per-satellite screen must keep the estimate near the truth and its
+// covariance honest (NEES above χ²(3, 0.99) in at most 5 % of the epochs).
+TEST(EstimatorTight, NlosBiasesAreScreenedAndTheCovarianceCoversTheError) {
+  for (std::uint64_t seed : {1u, 2u}) {
+    const sim::SimData d = drive(seed, 200.0);
+    sim::SatelliteSimOptions so;
+    so.seed = seed;
+    so.beidou = true;
+    so.canyon_s = {{40.0, 200.0}};
+    so.max_visible = 6;
+    so.nlos_prob = 0.03;
+    const std::vector<sim::SatelliteEpochTruth> epochs = sim::simulateSatellites(d, so);
+    int nlos = 0;
+    auto est = Estimator::create(optionsFor(d));
+    ASSERT_TRUE(est.ok());
+    std::size_t k = 0;
+    const TimeNs t0 = d.imu.front().t_ns;
+    TimeNs next_grid = t0 + secondsToNs(1.0);
+    double s2 = 0.0, max_m = 0.0;
+    int n = 0, mis = 0, excluded = 0;
+    for (const ImuSample& s : d.imu) {
+      ASSERT_TRUE(est.value()->addImu(s).ok());
+      for (; k < epochs.size() && epochs[k].t_ns <= s.t_ns; ++k) {
+        for (double b : epochs[k].nlos_bias_m) nlos += b > 0.0;
+        const auto r = est.value()->addSatellites(gnss::SatelliteEpoch{epochs[k].t_ns, epochs[k].sats});
+        ASSERT_TRUE(r.ok());
+        for (const UpdateSummary& u : r.value()) excluded += u.satellites_excluded;
+      }
+      if (s.t_ns < next_grid) continue;
+      next_grid += secondsToNs(1.0);
+      if (nsToSeconds(s.t_ns - t0) < 40.0) continue;
+      const Estimate e = est.value()->current(s.t_ns);
+      ASSERT_TRUE(e.status == EstimateStatus::kFused || e.status == EstimateStatus::kPropagating);
+      const Eigen::Vector3d err = d.frame.toEnu(e.lat_deg, e.lon_deg, e.h_m) - d.truthAt(e.t_ns).p_w_b;
+      s2 += err.squaredNorm();
+      max_m = std::max(max_m, err.norm());
+      ++n;
+      if (err.cwiseQuotient(e.cov_p_m2.diagonal().cwiseSqrt()).squaredNorm() > 11.34) ++mis;
+    }
+    const double rmse = std::sqrt(s2 / std::max(n, 1));
+    std::printf("seed %llu NLOS canyon: %d NLOS satellite epochs, %d exclusions, 3D RMSE %.2f m, max %.2f m, "
+                "misleading %.1f %%\n",
+                static_cast<unsigned long long>(seed), nlos, excluded, rmse, max_m, 100.0 * mis / std::max(n, 1));
+    EXPECT_GT(nlos, 50);
+    EXPECT_LT(rmse, 3.0);
+    EXPECT_LT(max_m, 10.0);
+    EXPECT_LE(100.0 * mis / std::max(n, 1), 5.0);
+  }
+}
+
+// Bad satellite epochs are refused with a reason and change nothing.
+TEST(EstimatorTight, BadSatelliteEpochsAreRefused) {
+  const sim::SimData d = drive(1, 20.0);
+  const std::vector<sim::SatelliteEpochTruth> epochs = sim::simulateSatellites(d, sim::SatelliteSimOptions{});
+  auto est = Estimator::create(optionsFor(d));
+  ASSERT_TRUE(est.ok());
+  gnss::SatelliteEpoch good{epochs[3].t_ns, epochs[3].sats};
+  auto bad = good;
+  bad.sats[0].pseudorange_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(est.value()->addSatellites(bad).status().code(), StatusCode::kInvalidArgument);
+  bad = good;
+  bad.sats[1].sigma_pr_m = 0.0;
+  EXPECT_EQ(est.value()->addSatellites(bad).status().code(), StatusCode::kInvalidArgument);
+  bad = good;
+  bad.sats[2].sat = bad.sats[0].sat;
+  EXPECT_EQ(est.value()->addSatellites(bad).status().code(), StatusCode::kInvalidArgument);
+  bad = good;
+  bad.sats[0].p_e_sat_m.x() = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(est.value()->addSatellites(bad).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(est.value()->counters().gnss_rejected_input, 4);
+  ASSERT_TRUE(est.value()->addSatellites(good).ok());
+  gnss::SatelliteEpoch older{epochs[2].t_ns, epochs[2].sats};
+  EXPECT_EQ(est.value()->addSatellites(older).status().code(), StatusCode::kOutOfOrder);
+  EXPECT_EQ(est.value()->addSatellites(good).status().code(), StatusCode::kOutOfOrder);
+  gnss::SatelliteEpoch empty{epochs[4].t_ns, {}};
+  EXPECT_TRUE(est.value()->addSatellites(empty).ok());  // an epoch with no satellite is valid: nothing seen
+}
+
 }  // namespace
 }  // namespace rtfgo
