@@ -250,5 +250,28 @@ TEST(EstimatorTight, BadSatelliteEpochsAreRefused) {
   EXPECT_TRUE(est.value()->addSatellites(empty).ok());  // an epoch with no satellite is valid: nothing seen
 }
 
+// After 90 s without any satellite the IMU-only state is tens of metres off; when
+// the sky comes back the satellites must win within a few epochs, whether the
+// screen accepts them against the grown covariance or the session starts again.
+TEST(EstimatorTight, RecoversAfterALongBlackout) {
+  for (std::uint64_t seed : {1u, 2u}) {
+    const sim::SimData d = drive(seed, 220.0);
+    sim::SatelliteSimOptions so;
+    so.seed = seed;
+    so.canyon_s = {{60.0, 150.0}};
+    so.max_visible = 0;
+    const std::vector<sim::SatelliteEpochTruth> epochs = sim::simulateSatellites(d, so);
+    const Score after = runRealTime(d, optionsFor(d), 165.0, 220.0, [&, k = std::size_t{0}](Estimator& est, TimeNs t) mutable {
+      for (; k < epochs.size() && epochs[k].t_ns <= t; ++k) {
+        ASSERT_TRUE(est.addSatellites(gnss::SatelliteEpoch{epochs[k].t_ns, epochs[k].sats}).ok());
+      }
+    });
+    std::printf("seed %llu, 15 s after a 90 s blackout: horizontal RMSE %.2f m (%d epochs, %d missing)\n",
+                static_cast<unsigned long long>(seed), after.rmse_h_m, after.epochs, after.missing);
+    EXPECT_EQ(after.missing, 0);
+    EXPECT_LT(after.rmse_h_m, 3.0);
+  }
+}
+
 }  // namespace
 }  // namespace rtfgo
