@@ -19,81 +19,23 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "rtfgo/client.h"
+#include "tests/support/server_process.h"
 #include "tests/support/test_files.h"
 #include "tools/stream/stream.h"
 
 namespace rtfgo {
 namespace {
 
+using test::ServerProcess;
 using test::sourceDir;
 
-std::string buildDir() {
-  char buf[4096];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return "";
-  const std::string self(buf, static_cast<std::size_t>(n));
-  return self.substr(0, self.rfind('/'));
+// The server of these tests: the SQLite store in data_dir ("none": no store).
+std::vector<std::string> serverFlags(const std::string& data_dir) {
+  return {"--data-dir", data_dir, "--log-level", "warn", "--workers", "2", "--http-threads", "8"};
 }
-
-// One rtfgo-server process; stopped (SIGKILL) when destroyed if still running.
-class ServerProcess {
- public:
-  // port 0 = any free port (read back from its "listening" line).
-  ServerProcess(const std::string& data_dir, int port) {
-    const std::string bin = buildDir() + "/rtfgo-server";
-    int out[2];
-    if (access(bin.c_str(), X_OK) != 0 || pipe(out) != 0) return;
-    const std::string port_text = std::to_string(port);
-    launched_ = std::chrono::steady_clock::now();
-    pid_ = fork();
-    if (pid_ == 0) {
-      dup2(out[1], STDOUT_FILENO);
-      close(out[0]);
-      execl(bin.c_str(), bin.c_str(), "--http-port", port_text.c_str(), "--data-dir", data_dir.c_str(),
-            "--log-level", "warn", "--workers", "2", "--http-threads", "8", static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    close(out[1]);
-    FILE* f = fdopen(out[0], "r");
-    char line[256] = {0};
-    if (f != nullptr && fgets(line, sizeof line, f) != nullptr) std::sscanf(line, "listening http://127.0.0.1:%d", &port_);
-    if (f != nullptr) fclose(f);
-    serving_ = std::chrono::steady_clock::now();
-  }
-  ~ServerProcess() { stop(SIGKILL); }
-  ServerProcess(const ServerProcess&) = delete;
-  ServerProcess& operator=(const ServerProcess&) = delete;
-
-  int port() const { return port_; }
-  std::chrono::steady_clock::time_point launched() const { return launched_; }
-  // Launch to listening: the store's replay included, s.
-  double startupS() const { return std::chrono::duration<double>(serving_ - launched_).count(); }
-  std::string url() const { return "http://127.0.0.1:" + std::to_string(port_); }
-  // Sends sig and waits for the exit (at most 10 s, then SIGKILL); the exit status.
-  int stop(int sig) {
-    if (pid_ <= 0) return -1;
-    kill(pid_, sig);
-    int status = 0;
-    for (int i = 0; i < 1000; ++i) {
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return status;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    kill(pid_, SIGKILL);
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    return status;
-  }
-
- private:
-  pid_t pid_ = -1;
-  int port_ = 0;
-  std::chrono::steady_clock::time_point launched_, serving_;
-};
 
 std::string writeConfig(const std::string& dir) {
   const std::string path = dir + "/estimator.json";
@@ -142,7 +84,7 @@ struct TempTree {
 
 TEST(ClientDurable, ResumeKillNineAndSigtermLoseNothing) {
   if (access((sourceDir() + "/tests/data/drive-0708/imu.csv").c_str(), R_OK) != 0) GTEST_SKIP() << "no dataset";
-  if (access((buildDir() + "/rtfgo-server").c_str(), X_OK) != 0) GTEST_SKIP() << "rtfgo-server not built";
+  if (access((test::binaryDir() + "/rtfgo-server").c_str(), X_OK) != 0) GTEST_SKIP() << "rtfgo-server not built";
   TempTree tmp;
   ASSERT_FALSE(tmp.path.empty());
   const auto t0 = std::chrono::steady_clock::now();
@@ -150,7 +92,7 @@ TEST(ClientDurable, ResumeKillNineAndSigtermLoseNothing) {
   // The uninterrupted run (memory only).
   Result<stream::StreamResult> ref = Status(StatusCode::kInternal, "not run");
   {
-    ServerProcess plain("none", 0);
+    ServerProcess plain(serverFlags("none"), 0);
     ASSERT_GT(plain.port(), 0);
     ref = stream::runStream(streamConfig(plain.url(), tmp.path));
     ASSERT_TRUE(ref.ok()) << ref.status().toString();
@@ -158,7 +100,7 @@ TEST(ClientDurable, ResumeKillNineAndSigtermLoseNothing) {
   ASSERT_GT(ref->smoothed.size(), 100u);
 
   const std::string data_dir = tmp.path + "/data";
-  auto server = std::make_unique<ServerProcess>(data_dir, 0);
+  auto server = std::make_unique<ServerProcess>(serverFlags(data_dir), 0);
   const int port = server->port();
   ASSERT_GT(port, 0);
 
@@ -190,7 +132,7 @@ TEST(ClientDurable, ResumeKillNineAndSigtermLoseNothing) {
   }
   const auto killed = std::chrono::steady_clock::now();
   const int kill_status = server->stop(SIGKILL);
-  server = std::make_unique<ServerProcess>(data_dir, port);
+  server = std::make_unique<ServerProcess>(serverFlags(data_dir), port);
   const double restart_s = std::chrono::duration<double>(server->launched() - killed).count();
   streamer.join();
   EXPECT_TRUE(WIFSIGNALED(kill_status) && WTERMSIG(kill_status) == SIGKILL);
@@ -222,7 +164,7 @@ TEST(ClientDurable, ResumeKillNineAndSigtermLoseNothing) {
   }
   const int term_status = server->stop(SIGTERM);
   EXPECT_TRUE(WIFEXITED(term_status) && WEXITSTATUS(term_status) == 0);
-  server = std::make_unique<ServerProcess>(data_dir, 0);
+  server = std::make_unique<ServerProcess>(serverFlags(data_dir), 0);
   ASSERT_GT(server->port(), 0);
   Client c(server->url(), co);
   Result<std::vector<Estimate>> sm = c.trajectory("durable", TrajectoryKind::kSmoothed);
