@@ -59,6 +59,8 @@ pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
 
 # Core: the estimator (Eigen, Ceres, GeographicLib; no transport, JSON or DDS).
 add_subdirectory(estimator)
+# GNSS measurement preparation from raw observations (RINEX, ephemeris, SPP).
+add_subdirectory(gnss)
 # File formats and config parsing (JSON lives here, not in the core).
 add_subdirectory(io)
 # Accuracy metrics (availability, RMSE, A(theta)).

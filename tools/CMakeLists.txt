@@ -21,3 +21,6 @@ add_subdirectory(experiments)
 # Allan deviation of a static IMU log -> the "imu_datasheet" noise figures.
 add_executable(rtfgo-allan allan/main.cc)
 target_link_libraries(rtfgo-allan PRIVATE rtfgo::eval rtfgo::io nlohmann_json::nlohmann_json rtfgo_warnings)
+
+# Single-point solution of RINEX raw observations (rtfgo-spp).
+add_subdirectory(spp)
