@@ -55,6 +55,14 @@ foreach(src ${RTFGO_TEST_SOURCES})
   endif()
 endforeach()
 
+# GNSS tests (tests/gnss_*_test.cc) also link rtfgo::gnss and the rtfgo-spp run.
+foreach(src ${RTFGO_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^gnss_")
+    target_link_libraries(${name} PRIVATE rtfgo::gnss rtfgo::spp_run)
+  endif()
+endforeach()
+
 # Plot and experiment-runner tests (tests/plot_*_test.cc, tests/experiments_*_test.cc,
 # tests/plot_test.cc, tests/experiments_test.cc) link tools/plot and tools/experiments.
 foreach(src ${RTFGO_TEST_SOURCES})
