@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "gnss/satellite_measurement.h"
+#include "rtfgo/satellite_measurement.h"
 #include "rtfgo/time.h"
 
 namespace rtfgo::gnss {

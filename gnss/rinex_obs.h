@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "gnss/satellite_measurement.h"
+#include "rtfgo/satellite_measurement.h"
 #include "rtfgo/status.h"
 #include "rtfgo/time.h"
 

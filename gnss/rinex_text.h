@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-#include "gnss/satellite_measurement.h"
+#include "rtfgo/satellite_measurement.h"
 #include "rtfgo/status.h"
 
 namespace rtfgo::gnss::rinex {
