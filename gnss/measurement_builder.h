@@ -28,7 +28,7 @@
 
 #include "gnss/nav_data.h"
 #include "gnss/rinex_obs.h"
-#include "gnss/satellite_measurement.h"
+#include "rtfgo/satellite_measurement.h"
 #include "rtfgo/status.h"
 
 namespace rtfgo::gnss {
