@@ -9,7 +9,7 @@ target_link_libraries(rtfgo_netns PRIVATE rtfgo_warnings)
 add_library(rtfgo_replay replay/replay.cc)
 add_library(rtfgo::replay ALIAS rtfgo_replay)
 target_include_directories(rtfgo_replay PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rtfgo_replay PUBLIC rtfgo::estimator rtfgo::io rtfgo::eval PRIVATE rtfgo_warnings)
+target_link_libraries(rtfgo_replay PUBLIC rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::gnss PRIVATE rtfgo_warnings)
 
 add_executable(rtfgo-replay replay/main.cc)
 target_link_libraries(rtfgo-replay PRIVATE rtfgo::replay nlohmann_json::nlohmann_json rtfgo_warnings)

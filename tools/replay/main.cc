@@ -23,6 +23,8 @@ truth.csv, dataset.json) and, with truth present, prints per segment: availabili
 
   --dataset DIR          dataset folder (required)
   --gnss FILE            GNSS input (RTKLIB .pos or NMEA); default DIR/gnss.pos
+  --rinex-obs FILE       tightly coupled: RINEX 3 observations instead of fixes (needs --rinex-nav)
+  --rinex-nav FILE       RINEX navigation file (GPS, BeiDou, Galileo); repeat for several
   --config FILE          estimator config JSON (default: built-in defaults = config/estimator.json)
   --tau N                smoothing latency, GNSS epochs (0 = real time: IMU-propagated outputs)
   --lag S                marginalization lag, s ('inf' = keep everything)
@@ -104,6 +106,10 @@ int main(int argc, char** argv) {
       cfg.dataset_dir = need("--dataset");
     } else if (a == "--gnss") {
       cfg.gnss_path = need("--gnss");
+    } else if (a == "--rinex-obs") {
+      cfg.rinex_obs_path = need("--rinex-obs");
+    } else if (a == "--rinex-nav") {
+      cfg.rinex_nav_paths.push_back(need("--rinex-nav"));
     } else if (a == "--config") {
       cfg.config_path = need("--config");
     } else if (a == "--tau") {

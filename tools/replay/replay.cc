@@ -6,6 +6,9 @@
 #include <optional>
 #include <cmath>
 
+#include "gnss/geodetic.h"
+#include "gnss/rinex_nav.h"
+#include "gnss/satellite_epoch_builder.h"
 #include "io/config_json.h"
 #include "io/gnss_file.h"
 #include "io/imu_csv.h"
@@ -76,6 +79,32 @@ Result<EstimatorOptions> buildOptions(const ReplayConfig& c, const io::DatasetIn
 
 }  // namespace
 
+namespace {
+
+struct RawInput {
+  gnss::ObservationFile obs;
+  gnss::NavData nav;
+  gnss::SppOptions spp;  // the receiver-side models of the tightly coupled path (defaults: rinex/spp.conf's)
+};
+
+Result<RawInput> readRaw(const ReplayConfig& c, std::vector<std::string>* warnings) {
+  RawInput in;
+  if (c.rinex_nav_paths.empty()) return Status(StatusCode::kInvalidArgument, "--rinex-obs needs at least one --rinex-nav");
+  Result<gnss::ObservationFile> obs = gnss::readRinexObs(c.rinex_obs_path);
+  if (!obs.ok()) return obs.status();
+  in.obs = std::move(obs.value());
+  for (const std::string& w : in.obs.warnings) warnings->push_back("rinex obs: " + w);
+  for (const std::string& path : c.rinex_nav_paths) {
+    Result<gnss::NavFile> nav = gnss::readRinexNav(path);
+    if (!nav.ok()) return nav.status();
+    in.nav.merge(nav.value().data);
+    for (const std::string& w : nav.value().warnings) warnings->push_back("rinex nav: " + w);
+  }
+  return in;
+}
+
+}  // namespace
+
 Result<ReplayResult> runReplay(const ReplayConfig& c) {
   ReplayResult res;
   Result<io::DatasetInfo> info = io::readDatasetJson(c.dataset_dir);
@@ -83,9 +112,13 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   io::ReadReport imu_report, gnss_report;
   Result<std::vector<ImuSample>> imu = io::readImuCsv(c.dataset_dir + "/imu.csv", &imu_report);
   if (!imu.ok()) return imu.status();
+  const bool tight = !c.rinex_obs_path.empty();
   const std::string gnss_path = c.gnss_path.empty() ? c.dataset_dir + "/gnss.pos" : c.gnss_path;
-  Result<std::vector<GnssFix>> gnss = io::readGnss(gnss_path, &gnss_report);
+  Result<std::vector<GnssFix>> gnss = tight ? Result<std::vector<GnssFix>>(std::vector<GnssFix>{})
+                                            : io::readGnss(gnss_path, &gnss_report);
   if (!gnss.ok()) return gnss.status();
+  Result<RawInput> raw = tight ? readRaw(c, &res.warnings) : Result<RawInput>(RawInput{});
+  if (!raw.ok()) return raw.status();
   for (const auto& w : imu_report.warnings) res.warnings.push_back("imu: " + w);
   for (const auto& w : gnss_report.warnings) res.warnings.push_back("gnss: " + w);
 
@@ -99,7 +132,10 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   const std::vector<ImuSample>& imu_v = imu.value();
   const std::vector<GnssFix>& gnss_v = gnss.value();
   res.imu_samples = imu_v.size();
-  res.gnss_fixes = gnss_v.size();
+  res.gnss_fixes = tight ? raw.value().obs.epochs.size() : gnss_v.size();
+  const std::vector<gnss::ObservationEpoch>& obs_v = raw.value().obs.epochs;
+  gnss::SatelliteEpochBuilder builder(raw.value().nav, raw.value().spp);
+  std::size_t o = 0;
   const bool realtime = !c.batch && res.options.smoothing_latency == 0;
   const TimeNs tick_ns = secondsToNs(1.0 / c.output_rate_hz);
   TimeNs next_tick = imu_v.empty() ? 0 : (imu_v.front().t_ns / tick_ns + 1) * tick_ns;
@@ -135,6 +171,16 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
       ticksBefore(gnss_v[g].t_ns, false);
       Result<std::vector<UpdateSummary>> rg = est.addGnss(gnss_v[g]);
       if (rg.ok()) record(rg.value());
+    }
+    for (; o < obs_v.size() && obs_v[o].t_ns <= s.t_ns; ++o) {
+      ticksBefore(obs_v[o].t_ns, false);
+      const Estimate now = est.current(obs_v[o].t_ns);
+      std::optional<Eigen::Vector3d> p_e;
+      if (now.status == EstimateStatus::kFused || now.status == EstimateStatus::kPropagating) {
+        p_e = gnss::geodeticToEcef({now.lat_deg * M_PI / 180.0, now.lon_deg * M_PI / 180.0, now.h_m});
+      }
+      Result<std::vector<UpdateSummary>> rs = est.addSatellites(builder.build(obs_v[o], p_e));
+      if (rs.ok()) record(rs.value());
     }
     ticksBefore(s.t_ns, true);
     if (!realtime && !c.batch) {

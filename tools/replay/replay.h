@@ -29,13 +29,17 @@ struct ReplayConfig {
                                            // "gnss_antenna" lever arm, or "truth_point" / "imu" when it is doubted
   std::string imu_preset;                  // "" or an IMU grade preset (io/imu_presets.h), after the config
   std::string noise_set = "config";        // "config" or a dataset.json noise set name
+  // Tightly coupled: RINEX observations and navigation files instead of gnss_path's fixes
+  // (gnss/satellite_epoch_builder.h). Empty: the fixes.
+  std::string rinex_obs_path;
+  std::vector<std::string> rinex_nav_paths;
 };
 
 struct ReplayResult {
   EstimatorOptions options;                // what ran
   std::vector<Estimate> outputs;           // the trajectory that is scored (time order)
   std::vector<eval::SegmentMetrics> metrics;  // empty without truth
-  std::size_t imu_samples = 0, gnss_fixes = 0;
+  std::size_t imu_samples = 0, gnss_fixes = 0;  // gnss_fixes: satellite epochs when tightly coupled
   std::size_t imu_rejected = 0, gnss_rejected = 0, gnss_gated = 0, resets = 0;
   std::size_t refinements = 0, refine_iterations = 0, refinements_failed = 0;  // batch refinements that ended a window
   std::size_t robust_window_updates = 0;  // fixed-lag updates re-solved in the robust window
