@@ -70,6 +70,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
       return m;
     }
     receiver_cov_w_m2 = m.cov_w_m2;
+    satellite_vel_cov_scale = 1.0;
     fixes_since_start = 1;
     last_accepted_fix_t_ns = fix.t_ns;
     newest_node_fused = true;
@@ -171,6 +172,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
   summary.status = accept ? EstimateStatus::kFused : EstimateStatus::kPropagating;
   if (accept) {
     receiver_cov_w_m2 = m.cov_w_m2;
+    satellite_vel_cov_scale = 1.0;
     ++fixes_since_start;
     last_accepted_fix_t_ns = fix.t_ns;
     ++counters.gnss_accepted;

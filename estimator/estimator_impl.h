@@ -25,6 +25,7 @@
 #include "estimator/imu_buffer.h"
 #include "estimator/initializer.h"
 #include "estimator/mount_calibration.h"
+#include "estimator/satellite_noise_scale.h"
 #include "estimator/smoother.h"
 #include "rtfgo/estimator.h"
 
@@ -41,12 +42,13 @@ inline ConsensusOptions consensusOptions(const EstimatorOptions& o) {
 struct Estimator::Impl {
   explicit Impl(const EstimatorOptions& o)
       : options(o), screen(o), consensus(consensusOptions(o)),
-        noise_scale(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
+        noise_scale(o), pr_noise_scale(o), rr_noise_scale(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
 
   EstimatorOptions options;
   FixScreen screen;  // absolute chi^2 gate + fix-to-fix step test (fix_screen.h)
   FixConsensus consensus;  // recent fixes against the state's trajectory (fix_consensus.h)
   GnssNoiseScale noise_scale;  // online receiver-covariance scale (gnss_noise_scale.h); kept across resets
+  SatelliteNoiseScale pr_noise_scale, rr_noise_scale;  // the same for pseudoranges and range rates
   MountCalibration mount;  // online R_v_b refinement for the NHC (mount_calibration.h)
   std::optional<std::pair<TimeNs, Eigen::Vector3d>> last_accepted_z;  // previous accepted fix (antenna, world)
   // The newest accepted fix's covariance as weighted (m²): the receiver error that
@@ -86,6 +88,9 @@ struct Estimator::Impl {
   std::deque<gnss::SatelliteEpoch> pending_satellites;
   TimeNs last_satellite_t_ns = std::numeric_limits<TimeNs>::min();  // newest satellite epoch received
   int disputed_satellite_epochs = 0;  // consecutive epochs whose satellites mostly failed the screen
+  // Output velocity covariance factor of the tightly coupled path: the learnt range-rate
+  // noise scale at the newest accepted epoch; 1 after a fix.
+  double satellite_vel_cov_scale = 1.0;
 
   // estimator_fix.cc
   void processFix(const GnssFix& fix, std::vector<UpdateSummary>* out);

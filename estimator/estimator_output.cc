@@ -61,6 +61,8 @@ Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, Esti
   // filter), and what it shares from fix to fix no averaging removes. The output
   // therefore keeps the newest fix's covariance on top: a consider term, as for an
   // unestimated bias with that covariance (the estimate itself is unchanged).
+  // Tightly coupled, receiver_cov_w_m2 is the newest epoch's own position covariance at
+  // the learnt scatter (estimator_satellites.cc).
   if (options.output_consider_gnss_error && receiver_cov_w_m2) e.cov_p_m2 += *receiver_cov_w_m2;
   const Eigen::Matrix2d P_h = e.cov_p_m2.topLeftCorner<2, 2>();
   const double semi_major2 = 0.5 * (P_h.trace() + std::hypot(P_h(0, 0) - P_h(1, 1), 2.0 * P_h(0, 1)));
@@ -68,7 +70,10 @@ Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, Esti
   e.integrity.protection_v_m = EstimateIntegrity::kV * std::sqrt(std::max(0.0, e.cov_p_m2(2, 2)));
   e.integrity.degraded = degradedAt(x.t_ns);
   e.cov_theta_rad2 = P.block<3, 3>(kIdxTheta, kIdxTheta);
-  e.cov_v_m2ps2 = P.block<3, 3>(kIdxV, kIdxV);
+  // Tightly coupled: the window weighs its range rates at the configured σ while they
+  // scatter wider and persist (satellite_noise_scale.h, with its time-correlation
+  // inflation); the output velocity covariance carries that scale.
+  e.cov_v_m2ps2 = P.block<3, 3>(kIdxV, kIdxV) * satellite_vel_cov_scale;
   e.latency.measurement_t_ns = last_accepted_fix_t_ns == std::numeric_limits<TimeNs>::min() ? 0 : last_accepted_fix_t_ns;
   e.latency.solve_time_s = last_summary.total_time_s;
   e.latency.iterations = last_summary.iterations;

@@ -17,6 +17,8 @@
 #include "estimator/math/so3.h"
 #include "estimator/satellite_screen.h"
 
+#include <Eigen/Cholesky>
+
 namespace rtfgo {
 namespace {
 
@@ -41,7 +43,58 @@ GnssFix snapshotToFix(const SnapshotFix& s, TimeNs t_ns) {
   fix.cov_enu_m2 = 0.5 * (fix.cov_enu_m2 + fix.cov_enu_m2.transpose());
   fix.quality = 5;
   fix.num_sats = s.satellites;
+  if (s.has_velocity) {
+    fix.has_velocity = true;
+    fix.v_enu_mps = R * s.v_e_mps;
+    fix.cov_v_enu_m2ps2 = R * s.cov_v_e_m2ps2 * R.transpose();
+    fix.cov_v_enu_m2ps2 = 0.5 * (fix.cov_v_enu_m2ps2 + fix.cov_v_enu_m2ps2.transpose());
+  }
   return fix;
+}
+
+// The noise scale learns from the satellites the screen kept (at σ as configured).
+void updateNoiseScale(SatelliteNoiseScale* scale, TimeNs t_ns, const std::vector<bool>& keep,
+                      const std::vector<const gnss::SatelliteMeasurement*>& sats, const Eigen::VectorXd& e,
+                      const Eigen::MatrixXd& H, const Eigen::VectorXd& inv_sigma, const std::vector<int>& groups,
+                      const Matrix15d& P) {
+  std::vector<int> idx;
+  for (std::size_t i = 0; i < keep.size(); ++i) {
+    if (keep[i]) idx.push_back(static_cast<int>(i));
+  }
+  const int m = static_cast<int>(idx.size());
+  std::vector<gnss::SatelliteId> ids(m);
+  std::vector<int> g(m);
+  Eigen::VectorXd e_k(m), w_k(m);
+  Eigen::MatrixXd H_k(m, 15);
+  for (int a = 0; a < m; ++a) {
+    ids[a] = sats[idx[a]]->sat;
+    g[a] = groups[idx[a]];
+    e_k(a) = e(idx[a]);
+    w_k(a) = inv_sigma(idx[a]);
+    H_k.row(a) = H.row(idx[a]);
+  }
+  scale->update(t_ns, ids, e_k, H_k, w_k, g, P);
+}
+
+// The position covariance the epoch's pseudoranges give on their own (clock-free rows,
+// σ as configured), world frame; nullopt without a full-rank geometry.
+std::optional<Eigen::Matrix3d> epochPositionCovariance(const std::vector<PseudorangeRow>& rows,
+                                                       const Eigen::Vector3d& p_ant) {
+  if (PseudorangeFactor::residualCount(rows) < 3) return std::nullopt;
+  const PseudorangeFactor f(rows, Eigen::Vector3d::Zero());
+  const double pose[kPoseSize] = {p_ant.x(), p_ant.y(), p_ant.z(), 0.0, 0.0, 0.0, 1.0};
+  const int m = f.num_residuals();
+  Eigen::VectorXd r(m);
+  Eigen::Matrix<double, Eigen::Dynamic, kPoseSize, Eigen::RowMajor> J(m, kPoseSize);
+  const double* params[] = {pose};
+  double* jac[] = {J.data()};
+  if (!f.Evaluate(params, r.data(), jac)) return std::nullopt;
+  const Eigen::Matrix3d N = J.leftCols<3>().transpose() * J.leftCols<3>();
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(N);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9)) return std::nullopt;
+  const Eigen::Matrix3d cov = ldlt.solve(Eigen::Matrix3d::Identity());
+  if (!cov.allFinite()) return std::nullopt;
+  return cov;
 }
 
 }  // namespace
@@ -122,8 +175,16 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
       rr_sat.push_back(i);
     }
   }
+  // Screened at σ as configured (see the factors below); the noise scale learns from the kept.
   const SatelliteScreenResult pr_screen = screenSatellites(e_pr, H_pr, groups, w_pr, P_pred, kSatelliteGateSigma);
+  updateNoiseScale(&pr_noise_scale, epoch.t_ns, pr_screen.keep, sats, e_pr, H_pr, w_pr, groups, P_pred);
+  // The screen, the factors, their robust loss and the filter covariance keep the σ as
+  // configured: weighting by the learnt scale lets the MEMS IMU drift, and a screen or
+  // loss widened by it lets NLOS satellites in (UrbanNav M8T: 9.4 / 5.0 m against
+  // 78 / 48 m real time, docs/estimator.md). The scale makes the output covariance
+  // honest instead (a consider term from it, below).
   auto rows = std::make_shared<SatelliteRows>();
+  summary.gnss_noise_scale = pr_noise_scale.scale();
   for (int i = 0; i < n; ++i) {
     if (pr_screen.keep[i]) rows->pseudoranges.push_back(pr[i]);
   }
@@ -139,8 +200,11 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
     H_rr.block<1, 3>(k, kIdxV) = u.transpose() * w_rr(k);
     H_rr.block<1, 3>(k, kIdxTheta) = u.transpose() * J_vant_theta * w_rr(k);
   }
-  const SatelliteScreenResult rr_screen =
-      screenSatellites(e_rr, H_rr, std::vector<int>(nr, 0), w_rr, P_pred, kSatelliteGateSigma);
+  const std::vector<int> rr_groups(nr, 0);
+  const SatelliteScreenResult rr_screen = screenSatellites(e_rr, H_rr, rr_groups, w_rr, P_pred, kSatelliteGateSigma);
+  std::vector<const gnss::SatelliteMeasurement*> rr_sats;
+  for (int k = 0; k < nr; ++k) rr_sats.push_back(sats[rr_sat[k]]);
+  updateNoiseScale(&rr_noise_scale, epoch.t_ns, rr_screen.keep, rr_sats, e_rr, H_rr, w_rr, rr_groups, P_pred);
   std::vector<bool> used(n, false);
   for (int i = 0; i < n; ++i) used[i] = pr_screen.keep[i];
   for (int k = 0; k < nr; ++k) {
@@ -180,7 +244,14 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
   summary.fix_accepted = accept;
   summary.status = accept ? EstimateStatus::kFused : EstimateStatus::kPropagating;
   if (accept) {
-    receiver_cov_w_m2.reset();  // no fix covariance to carry: the satellites are in the window
+    // The receiver error that persists from epoch to epoch (multipath, NLOS, the
+    // atmosphere's residual) is not averaged away by the window: as for fixes, the
+    // output carries the epoch's own position covariance at the learnt scatter (a
+    // consider term, estimator_output.cc), kept through epochs whose geometry has no
+    // position of its own.
+    const std::optional<Eigen::Matrix3d> epoch_cov = epochPositionCovariance(rows->pseudoranges, p_ant);
+    if (epoch_cov) receiver_cov_w_m2 = std::max(1.0, pr_noise_scale.lambda()) * *epoch_cov;
+    satellite_vel_cov_scale = rr_noise_scale.scale();
     ++fixes_since_start;
     last_accepted_fix_t_ns = epoch.t_ns;
     ++counters.gnss_accepted;

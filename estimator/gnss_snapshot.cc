@@ -45,6 +45,37 @@ bool gaussNewton(const PseudorangeFactor& f, int iterations, Eigen::Vector3d* p,
   return p->allFinite();
 }
 
+// Velocity and clock drift from the range rates at the antenna p_e (linear least
+// squares: y_i − u_i·v_sat_i = −u_i·v + d), with the χ²/dof factor on its covariance.
+void solveVelocity(const std::vector<gnss::SatelliteMeasurement>& sats, const Eigen::Vector3d& p_e,
+                   SnapshotFix* fix) {
+  std::vector<const gnss::SatelliteMeasurement*> with_rate;
+  for (const gnss::SatelliteMeasurement& s : sats) {
+    if (std::isfinite(s.range_rate_mps) && s.sigma_rr_mps > 0.0) with_rate.push_back(&s);
+  }
+  const int n = static_cast<int>(with_rate.size());
+  if (n < 5) return;
+  Eigen::MatrixXd A(n, 4);
+  Eigen::VectorXd b(n);
+  for (int i = 0; i < n; ++i) {
+    const gnss::SatelliteMeasurement& s = *with_rate[i];
+    const Eigen::Vector3d u = (s.p_e_sat_m - p_e).normalized();
+    const double w = 1.0 / s.sigma_rr_mps;
+    A.block<1, 3>(i, 0) = -u.transpose() * w;
+    A(i, 3) = w;
+    b(i) = (s.range_rate_mps + s.sat_clock_drift_mps - u.dot(s.v_e_sat_mps)) * w;
+  }
+  const Eigen::Matrix4d N = A.transpose() * A;
+  const Eigen::LDLT<Eigen::Matrix4d> ldlt(N);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-12)) return;
+  const Eigen::Vector4d x = ldlt.solve(A.transpose() * b);
+  const double chi2 = (A * x - b).squaredNorm();
+  if (!x.allFinite() || chi2 > chi2Quantile(n - 4, 3.09)) return;
+  fix->has_velocity = true;
+  fix->v_e_mps = x.head<3>();
+  fix->cov_v_e_m2ps2 = N.inverse().topLeftCorner<3, 3>() * std::max(1.0, chi2 / (n - 4));
+}
+
 }  // namespace
 
 std::optional<SnapshotFix> solveSnapshot(const std::vector<gnss::SatelliteMeasurement>& sats,
@@ -74,10 +105,11 @@ std::optional<SnapshotFix> solveSnapshot(const std::vector<gnss::SatelliteMeasur
       if (std::sqrt(cov.trace() / mean_sigma2) > options.max_gdop) return std::nullopt;
       SnapshotFix fix;
       fix.p_e_m = p_try;
-      fix.cov_e_m2 = cov;
+      fix.cov_e_m2 = cov * std::max(1.0, chi2 / dof);
       fix.satellites = static_cast<int>(rows.size());
       fix.excluded = excluded;
       fix.chi2 = chi2;
+      solveVelocity(sats, p_try, &fix);
       return fix;
     }
     // Exclude the satellite with the largest normalised residual and solve again from here.

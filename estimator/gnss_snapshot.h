@@ -3,7 +3,10 @@
 // receiver clocks profiled out exactly as in the smoother's factor
 // (factors/pseudorange_factor.h), then a χ² test of the residuals with fault
 // exclusion of the worst satellite while redundancy remains (RAIM FDE, as RTKLIB's
-// valsol + the classic "exclude the largest normalised residual").
+// valsol + the classic "exclude the largest normalised residual"). The covariances
+// are scaled by the a-posteriori variance factor χ²/dof when it exceeds 1: urban
+// pseudoranges scatter far beyond an open-sky σ model, and a cold start that took
+// that scatter for motion would start on a wrong heading.
 #pragma once
 
 #include <Eigen/Core>
@@ -27,6 +30,11 @@ struct SnapshotFix {
   int satellites = 0;   // used
   int excluded = 0;     // excluded by the residual test
   double chi2 = 0.0;    // whitened residual sum of squares, 1
+  // From the range rates at that position (velocity and one clock drift, least squares),
+  // when at least 5 satellites have one.
+  bool has_velocity = false;
+  Eigen::Vector3d v_e_mps = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cov_v_e_m2ps2 = Eigen::Matrix3d::Identity();
 };
 
 // Corrected pseudorange of a satellite (gnss/satellite_measurement.h): ρ − sagnac + c·dt_sat − I − T.

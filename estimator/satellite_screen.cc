@@ -1,5 +1,6 @@
 #include "estimator/satellite_screen.h"
 
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <map>
 
@@ -47,13 +48,23 @@ SatelliteScreenResult screenSatellites(const Eigen::VectorXd& e, const Eigen::Ma
       for (int b = 0; b < m; ++b) S(a, b) = S_full(idx[a], idx[b]);
     }
     const Eigen::MatrixXd Q2 = clockNullSpace(g, w_k);
-    const Eigen::MatrixXd M = Q2 * Q2.transpose();
-    const Eigen::VectorXd r = M * e_k;
-    const Eigen::MatrixXd C = M * S * M;
+    if (Q2.cols() == 0) return out;
+    // Baarda's w-test in the clock-free rows: satellite a's outlier direction there is
+    // q_a = Q₂ᵀ ê_a; w_a = q_aᵀ S⁻¹ ν / √(q_aᵀ S⁻¹ q_a) ~ N(0, 1) without a fault. With
+    // the full S (not its diagonal) a state error common to all satellites is told
+    // apart from one satellite that disagrees with the others.
+    const Eigen::VectorXd nu = Q2.transpose() * e_k;
+    const Eigen::MatrixXd S_q = Q2.transpose() * S * Q2;
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(S_q);
+    if (ldlt.info() != Eigen::Success) return out;
+    const Eigen::VectorXd Sinv_nu = ldlt.solve(nu);
+    const Eigen::MatrixXd Sinv_Q2t = ldlt.solve(Q2.transpose());
     int worst = -1;
     double worst_z = 0.0;
     for (int a = 0; a < m; ++a) {
-      const double z = C(a, a) > 1e-12 ? std::abs(r(a)) / std::sqrt(C(a, a)) : 0.0;
+      const double num = Q2.row(a).dot(Sinv_nu);
+      const double den = Q2.row(a).dot(Sinv_Q2t.col(a));
+      const double z = den > 1e-12 ? std::abs(num) / std::sqrt(den) : 0.0;
       if (z > worst_z) {
         worst_z = z;
         worst = a;

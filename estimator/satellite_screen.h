@@ -6,11 +6,13 @@
 // w.r.t. the 15-dim error state, each satellite's clock group and 1/σ_i (the clock
 // enters e_i as c/σ_i) and the predicted
 // covariance P. The receiver clock of each group is unknown, so the innovations are
-// judged after it is profiled out (factors/pseudorange_factor.h): ẽ = M e with
-// M = Q₂Q₂ᵀ the projection on the complement of the clock columns, whose covariance
-// is C = M (I + H P Hᵀ) M. A satellite fails when |ẽ_i|/√C_ii exceeds the gate; the
-// worst one is excluded and the rest judged again (fault detection and exclusion),
-// while at least one row remains. A satellite alone in its group gives no row and is
+// judged after it is profiled out (factors/pseudorange_factor.h): ν = Q₂ᵀ e, Q₂ the
+// orthonormal complement of the clock columns, with covariance S = Q₂ᵀ(I + H P Hᵀ)Q₂.
+// Each satellite gets Baarda's w-test statistic (the normalised projection of ν on
+// that satellite's fault direction through S⁻¹, N(0, 1) without a fault): with the
+// full S a large common prediction error does not hide one satellite that disagrees
+// with the rest. The worst beyond the gate is excluded and the rest judged again
+// (fault detection and exclusion) while at least one row remains. A satellite alone in its group gives no row and is
 // dropped (its clock absorbs it).
 #pragma once
 

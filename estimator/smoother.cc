@@ -232,6 +232,7 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
 
   const auto t_solve = Clock::now();
   solve(summary);
+  reweightSatellites();
   // Robust window: while fixes are disputed the window is held long and re-solved
   // with the Cauchy loss (smoother_solve.cc). Its solution is the next update's
   // starting point, and the fixes leaving the window are marginalized with their

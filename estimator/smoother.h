@@ -151,6 +151,11 @@ class FixedLagSmoother {
   void addGnssPositionFactor(Node* node, const GnssMeasurement& gnss);
   void addUnaryFactors(Node* node, const std::optional<GnssMeasurement>& gnss, bool zupt, const Eigen::Vector3d& w_b_radps);
   void addSatelliteFactors(Node* node, const SatelliteRows& rows, const Eigen::Vector3d& w_b_radps);
+  // Per-satellite Cauchy weights of the tightly coupled factors at the current solution
+  // (iteratively reweighted least squares over the updates: each node's factor is
+  // reweighted at every update it spends in the window).
+  void reweightSatellites();
+  static constexpr double kSatelliteCauchyScale = 2.0;  // in σ, 1
   void kalmanUpdate(Node* node, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R);
   void reintegrateIfNeeded();
   bool solve(UpdateSummary* summary);

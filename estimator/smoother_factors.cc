@@ -16,8 +16,7 @@
 
 namespace rtfgo {
 
-void FixedLagSmoother::kalmanUpdate(Node* node, const Eigen::MatrixXd& H,
-                                    const Eigen::MatrixXd& R) {
+void FixedLagSmoother::kalmanUpdate(Node* node, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R) {
   // Covariance-only Kalman update (the mean comes from the optimizer), Joseph form.
   const Eigen::MatrixXd S = H * node->P * H.transpose() + R;
   const Eigen::MatrixXd K = node->P * H.transpose() * S.ldlt().solve(Eigen::MatrixXd::Identity(S.rows(), S.cols()));
@@ -113,6 +112,7 @@ void FixedLagSmoother::addSatelliteFactors(Node* n, const SatelliteRows& rows, c
       kalmanUpdate(n, H, Eigen::MatrixXd::Identity(m, m));
     }
     addFactor(f, nullptr, {{n, BlockKind::kPose}});
+    factors_.back()->pseudorange = f;
   }
   if (rows.range_rates.size() >= 2) {
     auto* f = new RangeRateFactor(rows.range_rates, l_b_ant, w_b_radps);
@@ -129,6 +129,28 @@ void FixedLagSmoother::addSatelliteFactors(Node* n, const SatelliteRows& rows, c
       kalmanUpdate(n, H, Eigen::MatrixXd::Identity(m, m));
     }
     addFactor(f, nullptr, {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}});
+    factors_.back()->range_rate = f;
+  }
+}
+
+namespace {
+// √ρ'(r²) of the Cauchy loss ρ(s) = c² log(1 + s/c²): the IRLS weight on a residual.
+Eigen::VectorXd cauchyWeights(const Eigen::VectorXd& r, double c) {
+  return (1.0 + (r / c).array().square()).rsqrt().matrix();
+}
+}  // namespace
+
+void FixedLagSmoother::reweightSatellites() {
+  for (const auto& rec : factors_) {
+    if (rec->pseudorange != nullptr) {
+      const Node* n = rec->blocks[0].first;
+      rec->pseudorange->setSatelliteWeights(
+          cauchyWeights(rec->pseudorange->satelliteResiduals(n->pose), kSatelliteCauchyScale));
+    } else if (rec->range_rate != nullptr) {
+      const Node* n = rec->blocks[0].first;
+      rec->range_rate->setSatelliteWeights(
+          cauchyWeights(rec->range_rate->satelliteResiduals(n->pose, n->sb), kSatelliteCauchyScale));
+    }
   }
 }
 

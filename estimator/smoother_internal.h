@@ -48,6 +48,10 @@ struct FixedLagSmoother::FactorRecord {
   double gnss_noise_scale = 1.0;                     // ... and the online noise scale in its covariance, 1
   std::vector<std::pair<Node*, BlockKind>> blocks;
   std::shared_ptr<Preintegration> pre;  // IMU factors only (for re-integration)
+  // Tightly coupled factors: their per-satellite robust weights are refreshed after each
+  // solve (reweightSatellites()).
+  PseudorangeFactor* pseudorange = nullptr;
+  RangeRateFactor* range_rate = nullptr;
   bool touches(const Node* n) const {
     return std::any_of(blocks.begin(), blocks.end(), [n](const auto& b) { return b.first == n; });
   }

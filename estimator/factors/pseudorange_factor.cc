@@ -37,18 +37,23 @@ int PseudorangeFactor::residualCount(const std::vector<PseudorangeRow>& rows) {
 }
 
 PseudorangeFactor::PseudorangeFactor(std::vector<PseudorangeRow> rows, const Eigen::Vector3d& l_b_ant_m)
-    : rows_(std::move(rows)), l_b_ant_m_(l_b_ant_m) {
+    : rows_(std::move(rows)), l_b_ant_m_(l_b_ant_m), w_(Eigen::VectorXd::Ones(static_cast<int>(rows_.size()))) {
+  setSatelliteWeights(w_);
+  assert(Q2t_.rows() > 0 && "PseudorangeFactor: no residual (use create() for data that may be bad)");
+  set_num_residuals(static_cast<int>(Q2t_.rows()));
+  mutable_parameter_block_sizes()->push_back(kPoseSize);
+}
+
+void PseudorangeFactor::setSatelliteWeights(const Eigen::VectorXd& w) {
   const int n = static_cast<int>(rows_.size());
+  w_ = w.cwiseMax(1e-3).cwiseMin(1.0);
   std::vector<int> groups(n);
   Eigen::VectorXd inv_sigma(n);
   for (int i = 0; i < n; ++i) {
     groups[i] = rows_[i].clock_group;
-    inv_sigma(i) = 1.0 / rows_[i].sigma_m;
+    inv_sigma(i) = w_(i) / rows_[i].sigma_m;
   }
   Q2t_ = clockNullSpace(groups, inv_sigma).transpose();
-  assert(Q2t_.rows() > 0 && "PseudorangeFactor: no residual (use create() for data that may be bad)");
-  set_num_residuals(static_cast<int>(Q2t_.rows()));
-  mutable_parameter_block_sizes()->push_back(kPoseSize);
 }
 
 Result<std::unique_ptr<PseudorangeFactor>> PseudorangeFactor::create(std::vector<PseudorangeRow> rows,
@@ -90,8 +95,8 @@ bool PseudorangeFactor::Evaluate(double const* const* parameters, double* residu
     const Eigen::Vector3d d = rows_[i].p_w_sat_m - p_ant;
     const double rho = d.norm();
     if (!(rho > 0.0)) return false;
-    e(i) = (rows_[i].y_m - rho) / rows_[i].sigma_m;
-    U.row(i) = d.transpose() / (rho * rows_[i].sigma_m);
+    e(i) = w_(i) * (rows_[i].y_m - rho) / rows_[i].sigma_m;
+    U.row(i) = w_(i) * d.transpose() / (rho * rows_[i].sigma_m);
   }
   const int m = static_cast<int>(Q2t_.rows());
   Eigen::Map<Eigen::VectorXd>(residuals, m) = Q2t_ * e;
@@ -110,9 +115,9 @@ Eigen::VectorXd PseudorangeFactor::satelliteResiduals(const double* pose) const 
   const Eigen::Vector3d p_ant = antenna(pose, l_b_ant_m_, &R_w_b);
   const int n = static_cast<int>(rows_.size());
   Eigen::VectorXd e(n);
-  for (int i = 0; i < n; ++i) e(i) = (rows_[i].y_m - (rows_[i].p_w_sat_m - p_ant).norm()) / rows_[i].sigma_m;
+  for (int i = 0; i < n; ++i) e(i) = w_(i) * (rows_[i].y_m - (rows_[i].p_w_sat_m - p_ant).norm()) / rows_[i].sigma_m;
   // e − A ĉ is the projection of e onto the complement: Q₂ Q₂ᵀ e.
-  return Q2t_.transpose() * (Q2t_ * e);
+  return (Q2t_.transpose() * (Q2t_ * e)).cwiseQuotient(w_);
 }
 
 }  // namespace rtfgo

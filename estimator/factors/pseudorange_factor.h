@@ -60,13 +60,21 @@ class PseudorangeFactor : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
   // Whitened, clock-free residuals of each satellite at a pose (e − A ĉ with ĉ the
-  // weighted least-squares clocks): per-satellite diagnostics, 1.
+  // weighted least-squares clocks), divided by the satellite's weight: per-satellite
+  // diagnostics and the robust reweighting's input, 1.
   Eigen::VectorXd satelliteResiduals(const double* pose) const;
+  // Per-satellite weights w_i in (0, 1] on the whitened errors (e_i → w_i e_i, the
+  // clocks profiled out with the weighted columns): the robust loss of each
+  // satellite as iteratively reweighted least squares across the smoother's updates
+  // (smoother_factors.cc). The residual count does not change.
+  void setSatelliteWeights(const Eigen::VectorXd& w);
+  const Eigen::VectorXd& satelliteWeights() const { return w_; }
   const std::vector<PseudorangeRow>& rows() const { return rows_; }
 
  private:
   std::vector<PseudorangeRow> rows_;
   Eigen::Vector3d l_b_ant_m_;
+  Eigen::VectorXd w_;    // per-satellite weights, 1
   Eigen::MatrixXd Q2t_;  // (n − k) × n
 };
 

@@ -11,15 +11,36 @@ namespace rtfgo {
 
 RangeRateFactor::RangeRateFactor(std::vector<RangeRateRow> rows, const Eigen::Vector3d& l_b_ant_m,
                                  const Eigen::Vector3d& w_b_radps)
-    : rows_(std::move(rows)), l_b_ant_m_(l_b_ant_m), u_b_mps_(w_b_radps.cross(l_b_ant_m)) {
-  const int n = static_cast<int>(rows_.size());
-  Eigen::VectorXd inv_sigma(n);
-  for (int i = 0; i < n; ++i) inv_sigma(i) = 1.0 / rows_[i].sigma_mps;
-  Q2t_ = clockNullSpace(std::vector<int>(n, 0), inv_sigma).transpose();
+    : rows_(std::move(rows)), l_b_ant_m_(l_b_ant_m), u_b_mps_(w_b_radps.cross(l_b_ant_m)),
+      w_(Eigen::VectorXd::Ones(static_cast<int>(rows_.size()))) {
+  setSatelliteWeights(w_);
   assert(Q2t_.rows() > 0 && "RangeRateFactor: needs two satellites (use create() for data that may be bad)");
   set_num_residuals(static_cast<int>(Q2t_.rows()));
   mutable_parameter_block_sizes()->push_back(kPoseSize);
   mutable_parameter_block_sizes()->push_back(kSpeedBiasSize);
+}
+
+void RangeRateFactor::setSatelliteWeights(const Eigen::VectorXd& w) {
+  const int n = static_cast<int>(rows_.size());
+  w_ = w.cwiseMax(1e-3).cwiseMin(1.0);
+  Eigen::VectorXd inv_sigma(n);
+  for (int i = 0; i < n; ++i) inv_sigma(i) = w_(i) / rows_[i].sigma_mps;
+  Q2t_ = clockNullSpace(std::vector<int>(n, 0), inv_sigma).transpose();
+}
+
+Eigen::VectorXd RangeRateFactor::satelliteResiduals(const double* pose, const double* speed_bias) const {
+  const Eigen::Map<const Eigen::Vector3d> p_w_b(pose);
+  const Eigen::Map<const Eigen::Quaterniond> q_w_b(pose + 3);
+  const Eigen::Map<const Eigen::Vector3d> v_w(speed_bias);
+  const Eigen::Vector3d p_ant = p_w_b + q_w_b * l_b_ant_m_;
+  const Eigen::Vector3d v_ant = v_w + q_w_b * u_b_mps_;
+  const int n = static_cast<int>(rows_.size());
+  Eigen::VectorXd e(n);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d u = (rows_[i].p_w_sat_m - p_ant).normalized();
+    e(i) = w_(i) * (rows_[i].y_mps - u.dot(rows_[i].v_w_sat_mps - v_ant)) / rows_[i].sigma_mps;
+  }
+  return (Q2t_.transpose() * (Q2t_ * e)).cwiseQuotient(w_);
 }
 
 Result<std::unique_ptr<RangeRateFactor>> RangeRateFactor::create(std::vector<RangeRateRow> rows,
@@ -54,7 +75,7 @@ bool RangeRateFactor::Evaluate(double const* const* parameters, double* residual
     if (!(rho > 0.0)) return false;
     const Eigen::Vector3d u = d / rho;
     const Eigen::Vector3d dv = rows_[i].v_w_sat_mps - v_ant;
-    const double s = rows_[i].sigma_mps;
+    const double s = rows_[i].sigma_mps / w_(i);
     e(i) = (rows_[i].y_mps - u.dot(dv)) / s;
     // u·Δv with ∂u/∂p_ant = −(I − u uᵀ)/ρ and ∂Δv/∂v_ant = −I.
     J_e_p.row(i) = (dv - u * u.dot(dv)).transpose() / (rho * s);

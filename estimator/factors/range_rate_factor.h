@@ -46,11 +46,15 @@ class RangeRateFactor : public ceres::CostFunction {
   // parameters = {pose[7], speed_bias[9]}.
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   const std::vector<RangeRateRow>& rows() const { return rows_; }
+  // As PseudorangeFactor: drift-free residuals per satellite (÷ weight), and weights.
+  Eigen::VectorXd satelliteResiduals(const double* pose, const double* speed_bias) const;
+  void setSatelliteWeights(const Eigen::VectorXd& w);
 
  private:
   std::vector<RangeRateRow> rows_;
   Eigen::Vector3d l_b_ant_m_;
   Eigen::Vector3d u_b_mps_;  // ω_b × l_b_ant
+  Eigen::VectorXd w_;        // per-satellite weights, 1
   Eigen::MatrixXd Q2t_;      // (n − 1) × n
 };
 
