@@ -98,20 +98,23 @@ std::optional<SnapshotFix> solveSnapshot(const std::vector<gnss::SatelliteMeasur
     const double chi2 = e.squaredNorm();
     const int dof = f.num_residuals() - 3;
     const Eigen::Matrix3d cov = JtJ.inverse();
-    if (chi2 <= chi2Quantile(dof, options.chi2_z)) {
+    // dof 0 (the minimum satellites, as on a walk with four): no test is possible and
+    // the residuals are zero; the cold start's line test over several fixes judges them.
+    if (dof == 0 || chi2 <= chi2Quantile(dof, options.chi2_z)) {
       // GDOP-like check on the whitened geometry (σ-weighted PDOP).
       double mean_sigma2 = 0.0;
       for (const PseudorangeRow& r : rows) mean_sigma2 += r.sigma_m * r.sigma_m / static_cast<double>(rows.size());
       if (std::sqrt(cov.trace() / mean_sigma2) > options.max_gdop) return std::nullopt;
       SnapshotFix fix;
       fix.p_e_m = p_try;
-      fix.cov_e_m2 = cov * std::max(1.0, chi2 / dof);
+      fix.cov_e_m2 = dof > 0 ? cov * std::max(1.0, chi2 / dof) : cov;
       fix.satellites = static_cast<int>(rows.size());
       fix.excluded = excluded;
       fix.chi2 = chi2;
       solveVelocity(sats, p_try, &fix);
       return fix;
     }
+    if (dof == 0) return std::nullopt;
     // Exclude the satellite with the largest normalised residual and solve again from here.
     Eigen::Index worst = 0;
     e.cwiseAbs().maxCoeff(&worst);

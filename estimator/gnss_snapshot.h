@@ -20,7 +20,7 @@ namespace rtfgo {
 struct SnapshotOptions {
   int max_iterations = 10;       // Gauss-Newton iterations, 1
   double chi2_z = 3.09;          // the residual test passes below the χ²(dof) quantile at this normal quantile (3.09: p = 0.999), 1
-  int min_redundancy = 1;        // residual rows beyond the 3 position unknowns, 1
+  int min_redundancy = 0;        // residual rows beyond the 3 position unknowns (0: no χ² test at the minimum), 1
   double max_gdop = 30.0;        // larger: no solution, 1
 };
 
