@@ -89,6 +89,8 @@ Result<ExperimentReport> runExperiments(const ExperimentOptions& o) {
     replay::ReplayConfig base;
     base.dataset_dir = d.spec.dir;
     base.gnss_path = d.spec.gnss_path;
+    base.rinex_obs_path = d.spec.rinex_obs_path;
+    base.rinex_nav_paths = d.spec.rinex_nav_paths;
     base.config_path = o.config_path;
     // "No propagation" (cap kZeroCapS) runs score the fused GNSS-epoch states only.
     auto with = [&](std::optional<int> tau, std::optional<double> lag, std::optional<double> cap, bool batch) {

@@ -54,16 +54,31 @@ std::vector<DatasetSpec> defaultSuite(const std::string& source_dir, const std::
   const std::string urban = shared_data_dir + "/urbannav-hk-mu1";
   const std::string walk = shared_data_dir + "/walk-0827";
   const std::vector<DatasetSpec> all = {
-      {"drive-0708-coast", "drive-0708 coast (RTK, 11 x 15 s outages)", drive, drive + "/gnss_coast.pos", {"whole", "coast"}},
-      {"drive-0708-urban", "drive-0708 urban (synthetic degradation)", drive, drive + "/gnss_urban.pos", {"whole", "coast"}},
-      {"urbannav-f9p", "UrbanNav-HK-MU1 F9P", urban, urban + "/gnss_f9p.pos", {"whole", "loop1", "loop2"}},
-      {"urbannav-m8t", "UrbanNav-HK-MU1 M8T", urban, urban + "/gnss_m8t.pos", {"whole", "loop1", "loop2"}},
-      {"walk-0827", "walk-0827 (handheld, SPP)", walk, walk + "/gnss.pos", {"whole"}},
+      {"drive-0708-coast", "drive-0708 coast (RTK, 11 x 15 s outages)", drive, drive + "/gnss_coast.pos", {"whole", "coast"}, "", {}},
+      {"drive-0708-urban", "drive-0708 urban (synthetic degradation)", drive, drive + "/gnss_urban.pos", {"whole", "coast"}, "", {}},
+      {"urbannav-f9p", "UrbanNav-HK-MU1 F9P", urban, urban + "/gnss_f9p.pos", {"whole", "loop1", "loop2"}, "", {}},
+      {"urbannav-m8t", "UrbanNav-HK-MU1 M8T", urban, urban + "/gnss_m8t.pos", {"whole", "loop1", "loop2"}, "", {}},
+      {"walk-0827", "walk-0827 (handheld, SPP)", walk, walk + "/gnss.pos", {"whole"}, "", {}},
+      {"urbannav-m8t-spp", "UrbanNav-HK-MU1 M8T, loosely coupled on RTKLIB SPP", urban, urban + "/gnss_m8t_spp.pos",
+       {"whole", "loop1", "loop2"}, "", {}},
+      {"urbannav-m8t-raw", "UrbanNav-HK-MU1 M8T, tightly coupled on the raw observations", urban,
+       urban + "/gnss_m8t_spp.pos", {"whole", "loop1", "loop2"},
+       urban + "/rinex/UrbanNav-HK-Medium-Urban-1.ublox.m8t.GC.obs",
+       {urban + "/rinex/hksc137c.21n", urban + "/rinex/hksc137c.21f"}},
+      {"urbannav-f9p-spp", "UrbanNav-HK-MU1 F9P, loosely coupled on RTKLIB SPP", urban, urban + "/gnss_f9p_spp.pos",
+       {"whole", "loop1", "loop2"}, "", {}},
+      {"urbannav-f9p-raw", "UrbanNav-HK-MU1 F9P, tightly coupled on the raw observations (GPS + BeiDou)", urban,
+       urban + "/gnss_f9p_spp.pos", {"whole", "loop1", "loop2"},
+       urban + "/rinex/UrbanNav-HK-Medium-Urban-1.ublox.f9p.obs",
+       {urban + "/rinex/hksc137c.21n", urban + "/rinex/hksc137c.21f"}},
+      {"walk-0827-raw", "walk-0827, tightly coupled on the raw observations (4 GPS satellites)", walk,
+       walk + "/gnss.pos", {"whole"}, walk + "/rinex/gnss_1730.obs", {walk + "/rinex/gnss_1730.nav"}},
   };
   std::vector<DatasetSpec> out;
   for (const DatasetSpec& d : all) {
     std::error_code ec;
-    if (fs::is_regular_file(d.gnss_path, ec) && fs::is_regular_file(d.dir + "/imu.csv", ec)) {
+    const bool raw_ok = d.rinex_obs_path.empty() || fs::is_regular_file(d.rinex_obs_path, ec);
+    if (raw_ok && fs::is_regular_file(d.gnss_path, ec) && fs::is_regular_file(d.dir + "/imu.csv", ec)) {
       out.push_back(d);
     } else if (missing) {
       missing->push_back(d.id + " (" + d.gnss_path + ")");

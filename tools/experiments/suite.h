@@ -17,6 +17,11 @@ struct DatasetSpec {
   std::string dir;                    // dataset folder (imu.csv, truth.csv, dataset.json)
   std::string gnss_path;              // GNSS input file
   std::vector<std::string> segments;  // segments to report (empty = all of dataset.json)
+  // Tightly coupled rows: RINEX observations and navigation instead of gnss_path's
+  // fixes, which then stand only for the GNSS-only comparison (RTKLIB's single point
+  // solution of the same observations).
+  std::string rinex_obs_path;
+  std::vector<std::string> rinex_nav_paths;
 };
 
 // One ablation: a name, what it changes, and the config keys it overrides
