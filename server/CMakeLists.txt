@@ -13,11 +13,11 @@ find_package(Threads REQUIRED)
 add_library(rtfgo_server_core
   server_config.cc session.cc worker_pool.cc session_manager.cc metrics.cc service.cc service_ingest.cc
   service_recovery.cc batch_codec.cc sqlite_store.cc postgres_pool.cc postgres_store.cc json_codec.cc
-  json_codec_parse.cc json_limits.cc http_request_checks.cc http_connection.cc http_server.cc dds_adapter.cc)
+  json_codec_parse.cc json_codec_raw.cc json_limits.cc http_request_checks.cc http_connection.cc http_server.cc dds_adapter.cc)
 add_library(rtfgo::server ALIAS rtfgo_server_core)
 target_include_directories(rtfgo_server_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_server_core
-  PUBLIC rtfgo::estimator rtfgo::io rtfgo::dds_wire nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads
+  PUBLIC rtfgo::estimator rtfgo::io rtfgo::gnss rtfgo::dds_wire nlohmann_json::nlohmann_json PkgConfig::HTTPLIB Threads::Threads
   PRIVATE PkgConfig::SQLITE3 PkgConfig::LIBPQ rtfgo_warnings)
 add_dependencies(rtfgo_server_core rtfgo_dds_idl_generate)
 target_compile_definitions(rtfgo_server_core PUBLIC RTFGO_HAVE_DDS=1)

@@ -1,12 +1,24 @@
 #include "server/batch_codec.h"
 
 #include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "server/json_codec_raw.h"
 
 namespace rtfgo::server {
 
 namespace {
 
-constexpr std::uint8_t kVersion = 1;
+// Version 2 appends the tightly coupled part (observation epochs, navigation) as
+// the API's own JSON (json_codec_raw.h: doubles round-trip exactly), length-prefixed;
+// version 1 payloads (no such part) are still read.
+constexpr std::uint8_t kVersion = 2;
+
+std::string rawPart(const IngestBatch& b) {
+  nlohmann::ordered_json j = nlohmann::ordered_json::object();
+  json_codec::rawGnssJson(b, &j);
+  return j.empty() ? std::string() : j.dump();
+}
 
 struct Writer {
   std::string out;
@@ -96,21 +108,26 @@ std::string encodeBatch(const IngestBatch& b) {
     w.vec(g.v_enu_mps);
     w.mat(g.cov_v_enu_m2ps2);
   }
+  const std::string raw = rawPart(b);
+  w.u32(static_cast<std::uint32_t>(raw.size()));
+  w.raw(raw.data(), raw.size());
   return std::move(w.out);
 }
 
 Result<IngestBatch> decodeBatch(const std::string& payload) {
   Reader r{payload};
   const std::uint8_t version = r.u8();
-  if (r.ok && version != kVersion) {
-    return Status(StatusCode::kParseError, "stored batch: version " + std::to_string(version) + ", expected " +
+  if (r.ok && version != kVersion && version != 1) {
+    return Status(StatusCode::kParseError, "stored batch: version " + std::to_string(version) + ", expected 1 or " +
                                                std::to_string(kVersion));
   }
   IngestBatch b;
   b.end_of_stream = r.u8() != 0;
   const std::uint32_t n_imu = r.u32(), n_gnss = r.u32();
   // Sizes first: a corrupted count must not allocate gigabytes.
-  if (!r.ok || payload.size() - r.at != n_imu * kImuBytes + n_gnss * kGnssBytes) {
+  const std::size_t samples_bytes = static_cast<std::size_t>(n_imu) * kImuBytes + static_cast<std::size_t>(n_gnss) * kGnssBytes;
+  const std::size_t rest = r.ok ? payload.size() - r.at : 0;
+  if (!r.ok || (version == 1 ? rest != samples_bytes : rest < samples_bytes + 4)) {
     return Status(StatusCode::kParseError, "stored batch: size does not match its sample counts");
   }
   b.imu.resize(n_imu);
@@ -133,6 +150,19 @@ Result<IngestBatch> decodeBatch(const std::string& payload) {
     r.mat(&g.cov_v_enu_m2ps2);
   }
   if (!r.ok) return Status(StatusCode::kParseError, "stored batch: truncated");
+  if (version >= 2) {
+    const std::uint32_t n_raw = r.u32();
+    if (!r.ok || payload.size() - r.at != n_raw) {
+      return Status(StatusCode::kParseError, "stored batch: size does not match its raw GNSS part");
+    }
+    if (n_raw > 0) {
+      const nlohmann::ordered_json j = nlohmann::ordered_json::parse(payload.substr(r.at), nullptr, false);
+      ServiceError err;
+      if (j.is_discarded() || !j.is_object() || !json_codec::parseRawGnss(j, &b, &err)) {
+        return Status(StatusCode::kParseError, "stored batch: raw GNSS part: " + err.message);
+      }
+    }
+  }
   return b;
 }
 
@@ -157,6 +187,8 @@ std::uint64_t batchDigest(const IngestBatch& b) {
     }
   }
   f.add(static_cast<std::int64_t>(b.end_of_stream));
+  const std::string raw = rawPart(b);
+  f.add(raw.data(), raw.size());
   return f.h;
 }
 

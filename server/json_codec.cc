@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "io/estimate_writers.h"
+#include "server/json_codec_raw.h"
 
 namespace rtfgo::server::json_codec {
 namespace {
@@ -106,6 +107,7 @@ std::string batchJson(const IngestBatch& b, BatchShape shape) {
     }
     j[shape == BatchShape::kGnss ? "fixes" : "gnss"] = a;
   }
+  if (shape == BatchShape::kMixed) rawGnssJson(b, &j);
   return dump(j);
 }
 

@@ -8,105 +8,15 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "server/json_codec_raw.h"
+#include "server/json_fields.h"
 #include "server/json_limits.h"
 
 namespace rtfgo::server::json_codec {
 namespace {
 
 using json = nlohmann::ordered_json;
-
-ServiceError bad(const std::string& field, const std::string& msg) {
-  return makeError(ErrorKind::kBadRequest, msg, field);
-}
-ServiceError invalid(const std::string& field, const std::string& msg) {
-  return makeError(ErrorKind::kInvalidValue, msg, field);
-}
-
-// A number, or "NaN"/"inf"/"-inf" given as a string (-> non-finite -> 422 later).
-bool number(const json& j, double* out) {
-  if (j.is_number()) {
-    *out = j.get<double>();
-    return true;
-  }
-  if (j.is_string()) {
-    const std::string& s = j.get_ref<const std::string&>();
-    if (s == "NaN" || s == "nan") *out = std::numeric_limits<double>::quiet_NaN();
-    else if (s == "inf" || s == "Infinity") *out = std::numeric_limits<double>::infinity();
-    else if (s == "-inf" || s == "-Infinity") *out = -std::numeric_limits<double>::infinity();
-    else return false;
-    return true;
-  }
-  return false;
-}
-
-// Reads obj[key] as a finite number; err set on failure.
-bool getNumber(const json& obj, const char* key, const std::string& at, double* out, ServiceError* err,
-               bool required = true) {
-  const auto it = obj.find(key);
-  if (it == obj.end()) {
-    if (required) *err = bad(at + key, "missing field");
-    return !required;
-  }
-  if (!number(*it, out)) {
-    *err = bad(at + key, "must be a number");
-    return false;
-  }
-  if (!std::isfinite(*out)) {
-    *err = invalid(at + key, "non-finite value");
-    return false;
-  }
-  return true;
-}
-
-bool getVector3(const json& obj, const char* key, const std::string& at, Eigen::Vector3d* out, ServiceError* err) {
-  const auto it = obj.find(key);
-  if (it == obj.end()) {
-    *err = bad(at + key, "missing field");
-    return false;
-  }
-  if (!it->is_array() || it->size() != 3) {
-    *err = bad(at + key, "must be an array of 3 numbers");
-    return false;
-  }
-  for (int k = 0; k < 3; ++k) {
-    if (!number((*it)[static_cast<std::size_t>(k)], &(*out)[k])) {
-      *err = bad(at + key, "must be an array of 3 numbers");
-      return false;
-    }
-  }
-  if (!out->allFinite()) {
-    *err = invalid(at + key, "non-finite value");
-    return false;
-  }
-  return true;
-}
-
-bool getTime(const json& obj, const std::string& at, TimeNs* t_ns, ServiceError* err) {
-  if (const auto it = obj.find("t_ns"); it != obj.end()) {
-    if (it->is_number_unsigned() && it->get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX)) {
-      *err = invalid(at + "t_ns", "out of range");
-      return false;
-    }
-    if (!it->is_number_integer()) {
-      *err = bad(at + "t_ns", "must be an integer (GPS ns)");
-      return false;
-    }
-    *t_ns = it->get<std::int64_t>();
-    return true;
-  }
-  double t_s = 0.0;
-  if (obj.find("t_s") == obj.end()) {
-    *err = bad(at + "t_ns", "missing time (t_ns or t_s)");
-    return false;
-  }
-  if (!getNumber(obj, "t_s", at, &t_s, err)) return false;
-  if (!(t_s > 0.0) || t_s > 9.2e9) {
-    *err = invalid(at + "t_s", "out of range (GPS seconds, > 0)");
-    return false;
-  }
-  *t_ns = secondsToNs(t_s);
-  return true;
-}
+using namespace json_fields;  // NOLINT(google-build-using-namespace): the shared field readers
 
 bool parseImu(const json& j, const std::string& at, ImuSample* s, ServiceError* err) {
   if (!j.is_object()) {
@@ -214,12 +124,14 @@ Outcome<IngestBatch> parseBatch(const std::string& body, BatchShape shape) {
                                         shape == BatchShape::kMixed ? "gnss" : ""};
     for (const auto& kv : j.items()) {
       const std::string& k = kv.key();
+      const bool raw_key = k == "observations" || k == "ephemerides" || k == "ionosphere";
       if (k.empty() || k[0] == '_' || k == "seq" || k == "end_of_stream" || k == stream_keys[0] ||
-          k == stream_keys[1]) {
+          k == stream_keys[1] || (raw_key && shape == BatchShape::kMixed)) {
         continue;
       }
-      const bool batch_key = k == "samples" || k == "fixes" || k == "imu" || k == "gnss";
-      return bad(k, batch_key ? "not read by this route (/imu takes samples, /gnss fixes, /measurements imu and gnss)"
+      const bool batch_key = k == "samples" || k == "fixes" || k == "imu" || k == "gnss" || raw_key;
+      return bad(k, batch_key ? "not read by this route (/imu takes samples, /gnss fixes, /measurements imu, gnss, "
+                                "observations, ephemerides and ionosphere)"
                               : "unknown field");
     }
     IngestBatch b;
@@ -243,6 +155,7 @@ Outcome<IngestBatch> parseBatch(const std::string& body, BatchShape shape) {
                          parseArray(j, shape == BatchShape::kGnss ? "fixes" : "gnss", "gnss",
                                     shape == BatchShape::kGnss, &b.gnss, &err, parseGnss);
     if (!gnss_ok) return err;
+    if (shape == BatchShape::kMixed && !parseRawGnss(j, &b, &err)) return err;
     return b;
   } catch (const std::exception& e) {  // defensive: nlohmann type errors must not escape
     return bad("", std::string("malformed request: ") + e.what());

@@ -39,7 +39,10 @@ bool spd(const Eigen::Matrix3d& c) {
 
 std::optional<ServiceError> Service::validateBatch(const IngestBatch& b) const {
   if (b.seq == 0) return makeError(ErrorKind::kInvalidValue, "seq must be >= 1", "seq");
-  if (b.imu.size() + b.gnss.size() > config_.max_batch_samples) {
+  std::size_t satellites = 0;
+  for (const gnss::ObservationEpoch& o : b.observations) satellites += o.sats.size();
+  if (b.imu.size() + b.gnss.size() + b.observations.size() + satellites + b.navigation.ephemerides.size() >
+      config_.max_batch_samples) {
     return makeError(ErrorKind::kPayloadTooLarge,
                      "batch has more than max_batch_samples (" + std::to_string(config_.max_batch_samples) + ")");
   }
@@ -85,6 +88,15 @@ std::optional<ServiceError> Service::validateBatch(const IngestBatch& b) const {
                        at + ".t_ns");
     }
   }
+  // Observation values are checked by the parser (json_codec_raw.cc); their times here.
+  for (std::size_t i = 0; i < b.observations.size(); ++i) {
+    const std::string at = "observations[" + std::to_string(i) + "]";
+    if (std::optional<ServiceError> e = badTime(b.observations[i].t_ns, at)) return e;
+    if (i > 0 && b.observations[i].t_ns <= b.observations[i - 1].t_ns) {
+      return makeError(ErrorKind::kInvalidValue, "time going backwards (or repeated) inside the batch",
+                       at + ".t_ns");
+    }
+  }
   return std::nullopt;
 }
 
@@ -101,7 +113,7 @@ void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, Inges
   ServiceError err;
   std::shared_ptr<Slot> slot = lookup(vehicle_id, /*create_if_allowed=*/true, &err);
   if (!slot) return fail(err);
-  const std::size_t n = batch.imu.size() + batch.gnss.size();
+  const std::size_t n = batch.imu.size() + batch.gnss.size() + batch.observations.size();
   if (slot->queued_samples.fetch_add(n) + n > config_.max_queued_samples) {
     slot->queued_samples.fetch_sub(n);
     return fail(makeError(ErrorKind::kTooManyRequests, "session queue full (max_queued_samples " +
@@ -178,7 +190,8 @@ void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, Inges
   // A batch that will run the smoother (it carries a fix, ends the stream, or
   // the session holds fixes its IMU may release) is expensive; the rest is
   // answered with the propagated estimate and goes first (worker_pool.h).
-  const bool solves = !shared_batch->gnss.empty() || shared_batch->end_of_stream || slot->held_fixes.load() > 0;
+  const bool solves = !shared_batch->gnss.empty() || !shared_batch->observations.empty() ||
+                      shared_batch->end_of_stream || slot->held_fixes.load() > 0;
   if (allow_inline && !solves && pool_.runInline(slot->shard, slot.get(), task)) return;
   if (!pool_.submit(slot->shard, slot.get(), std::move(task), solves ? TaskCost::kExpensive : TaskCost::kCheap)) {
     slot->queued_samples.fetch_sub(n);

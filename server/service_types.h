@@ -14,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include "gnss/nav_data.h"
+#include "gnss/rinex_obs.h"
 #include "rtfgo/types.h"
 
 namespace rtfgo::server {
@@ -100,6 +102,11 @@ struct IngestBatch {
   std::uint64_t seq = 0;             // per-session sequence number, >= 1
   std::vector<ImuSample> imu;
   std::vector<GnssFix> gnss;
+  // Tightly coupled input (/measurements): raw observation epochs, time-ordered like
+  // the fixes, and broadcast navigation (ephemerides, ionosphere) that the session
+  // adds to its own before the batch's epochs are processed.
+  std::vector<gnss::ObservationEpoch> observations;
+  gnss::NavData navigation;
   bool end_of_stream = false;        // flush the reorder window and finish the smoother
   // Filled by the service:
   std::uint64_t digest = 0;          // content hash (retry vs conflict)

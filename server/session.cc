@@ -5,6 +5,7 @@
 #include <iterator>
 #include <sstream>
 
+#include "gnss/geodetic.h"
 #include "server/clock.h"
 
 namespace rtfgo::server {
@@ -22,7 +23,8 @@ Session::Session(std::string vehicle_id, std::unique_ptr<Estimator> estimator, c
       est_(std::move(estimator)),
       settings_(settings),
       created_utc_ns_(now_utc_ns),
-      last_activity_utc_ns_(now_utc_ns) {
+      last_activity_utc_ns_(now_utc_ns),
+      epoch_builder_(std::make_unique<gnss::SatelliteEpochBuilder>(nav_, gnss::SppOptions{})) {
   if (settings_.budget) settings_.budget->sessionOpened();
 }
 
@@ -65,11 +67,12 @@ std::optional<ServiceError> Session::checkSeqAndTimes(const IngestBatch& batch) 
   // batch's own earlier samples; first batch: its earliest sample) would hold
   // the reorder window's horizon there: refused. A long batch of samples
   // close to each other is fine.
-  TimeNs start_ns = std::max(newest_imu_ns_, newest_gnss_ns_);
+  TimeNs start_ns = std::max({newest_imu_ns_, newest_gnss_ns_, newest_obs_ns_});
   if (start_ns == std::numeric_limits<TimeNs>::min()) {
     start_ns = std::numeric_limits<TimeNs>::max();
     if (!batch.imu.empty()) start_ns = std::min(start_ns, batch.imu.front().t_ns);
     if (!batch.gnss.empty()) start_ns = std::min(start_ns, batch.gnss.front().t_ns);
+    if (!batch.observations.empty()) start_ns = std::min(start_ns, batch.observations.front().t_ns);
   }
   const TimeNs max_jump_ns = secondsToNs(settings_.max_time_jump_s);
   auto jump = [&](const auto& samples, const char* stream) -> std::optional<ServiceError> {
@@ -88,6 +91,7 @@ std::optional<ServiceError> Session::checkSeqAndTimes(const IngestBatch& batch) 
   };
   if (std::optional<ServiceError> e = jump(batch.imu, "imu")) return e;
   if (std::optional<ServiceError> e = jump(batch.gnss, "gnss")) return e;
+  if (std::optional<ServiceError> e = jump(batch.observations, "observations")) return e;
   return std::nullopt;
 }
 
@@ -133,6 +137,18 @@ Outcome<IngestAck> Session::ingest(const IngestBatch& batch, std::int64_t start_
       newest_gnss_ns_ = std::max(newest_gnss_ns_, f.t_ns);
     }
   }
+  addNavigation(batch.navigation);
+  for (std::size_t i = 0; i < batch.observations.size(); ++i) {
+    const gnss::ObservationEpoch& o = batch.observations[i];
+    if (o.t_ns <= released_obs_ns_) {
+      ack.rejected.push_back({"observations", i, batch.seq, lateReason(o.t_ns, released_obs_ns_, tol_s)});
+    } else if (!pending_obs_.emplace(o.t_ns, std::make_pair(o, Pending{o.t_ns, batch.seq, i})).second) {
+      ack.rejected.push_back({"observations", i, batch.seq, "duplicate observation epoch timestamp"});
+    } else {
+      ++ack.gnss_accepted;
+      newest_obs_ns_ = std::max(newest_obs_ns_, o.t_ns);
+    }
+  }
   release(batch.end_of_stream, &ack.rejected, updates);
   if (batch.end_of_stream) {
     est_->finish();
@@ -144,7 +160,7 @@ Outcome<IngestAck> Session::ingest(const IngestBatch& batch, std::int64_t start_
   times.process_s = nsToS(monoNowNs() - start_mono_ns);
   times.produced_utc_ns = utcNowNs();
   record(times, &ack);
-  ack.buffered = pending_imu_.size() + pending_gnss_.size();
+  ack.buffered = pending_imu_.size() + pending_gnss_.size() + pending_obs_.size();
   ack.finished = finished_;
   ++batches_;
   imu_accepted_ += ack.imu_accepted;
@@ -186,12 +202,38 @@ void Session::release(bool flush_all, std::vector<Rejection>* rejected,
       if (updates != nullptr) updates->emplace_back(u.solve_time_s, u.total_time_s);
     }
   };
+  if (!flush_all && pending_obs_.size() > kMaxHeldFixes) {
+    gnss_horizon = std::max(gnss_horizon, std::next(pending_obs_.begin(), static_cast<std::ptrdiff_t>(
+                                                                             pending_obs_.size() - kMaxHeldFixes))
+                                              ->first);
+  }
+  // A raw epoch's satellites are built at the current estimate (or, without one, at the
+  // epoch's single-point solution) just before it goes in.
+  auto feedObservation = [&]() {
+    auto node = pending_obs_.extract(pending_obs_.begin());
+    released_obs_ns_ = node.key();
+    const gnss::ObservationEpoch& obs = node.mapped().first;
+    const Estimate now = est_->current(obs.t_ns);
+    std::optional<Eigen::Vector3d> p_e;
+    if (now.status == EstimateStatus::kFused || now.status == EstimateStatus::kPropagating) {
+      p_e = gnss::geodeticToEcef({now.lat_deg * M_PI / 180.0, now.lon_deg * M_PI / 180.0, now.h_m});
+    }
+    note(est_->addSatellites(epoch_builder_->build(obs, p_e)), "observations", node.mapped().second);
+  };
   auto feedGnssUpTo = [&](TimeNs t_ns) {
-    while (!pending_gnss_.empty() && pending_gnss_.begin()->first <= t_ns &&
-           pending_gnss_.begin()->first <= gnss_horizon) {
-      auto node = pending_gnss_.extract(pending_gnss_.begin());
-      released_gnss_ns_ = node.key();
-      note(est_->addGnss(node.mapped().first), "gnss", node.mapped().second);
+    for (;;) {
+      const bool fix = !pending_gnss_.empty() && pending_gnss_.begin()->first <= t_ns &&
+                       pending_gnss_.begin()->first <= gnss_horizon;
+      const bool obs = !pending_obs_.empty() && pending_obs_.begin()->first <= t_ns &&
+                       pending_obs_.begin()->first <= gnss_horizon;
+      if (!fix && !obs) break;
+      if (fix && (!obs || pending_gnss_.begin()->first <= pending_obs_.begin()->first)) {
+        auto node = pending_gnss_.extract(pending_gnss_.begin());
+        released_gnss_ns_ = node.key();
+        note(est_->addGnss(node.mapped().first), "gnss", node.mapped().second);
+      } else {
+        feedObservation();
+      }
     }
   };
   // Same interleaving as rtfgo-replay: each IMU sample, then the fixes up to its time.
@@ -202,6 +244,28 @@ void Session::release(bool flush_all, std::vector<Rejection>* rejected,
     feedGnssUpTo(node.key());
   }
   feedGnssUpTo(gnss_horizon);
+}
+
+// Navigation records join the session's own, a record of the same satellite and toe
+// replacing the one held (a retransmission); beyond kMaxEphemerides the oldest go.
+void Session::addNavigation(const gnss::NavData& nav) {
+  for (const gnss::KeplerEphemeris& k : nav.ephemerides) {
+    auto same = std::find_if(nav_.ephemerides.begin(), nav_.ephemerides.end(), [&](const gnss::KeplerEphemeris& e) {
+      return e.sat == k.sat && e.toe_ns == k.toe_ns;
+    });
+    if (same != nav_.ephemerides.end()) {
+      *same = k;
+    } else {
+      nav_.ephemerides.push_back(k);
+    }
+  }
+  if (nav_.ephemerides.size() > kMaxEphemerides) {
+    std::sort(nav_.ephemerides.begin(), nav_.ephemerides.end(),
+              [](const gnss::KeplerEphemeris& a, const gnss::KeplerEphemeris& b) { return a.toe_ns > b.toe_ns; });
+    nav_.ephemerides.resize(kMaxEphemerides);
+  }
+  if (nav.gps_iono.valid) nav_.gps_iono = nav.gps_iono;
+  if (nav.bds_iono.valid) nav_.bds_iono = nav.bds_iono;
 }
 
 void Session::record(const ServiceTimes& times, IngestAck* ack) {

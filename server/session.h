@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "gnss/nav_data.h"
+#include "gnss/satellite_epoch_builder.h"
 #include "rtfgo/estimator.h"
 #include "server/service_types.h"
 #include "server/trajectory_budget.h"
@@ -67,7 +69,8 @@ class Session {
   const EstimatorOptions& options() const { return est_->options(); }
   bool finished() const { return finished_; }
   // Fixes held in the reorder window (released by later IMU: a smoother update).
-  std::size_t heldFixes() const { return pending_gnss_.size(); }
+  std::size_t heldFixes() const { return pending_gnss_.size() + pending_obs_.size(); }
+  static constexpr std::size_t kMaxEphemerides = 4096;  // per session: older records are dropped beyond
 
  private:
   struct Pending {
@@ -92,6 +95,14 @@ class Session {
   // Reorder window (sorted by time; samples kept beside their origin).
   std::map<TimeNs, std::pair<ImuSample, Pending>> pending_imu_;
   std::map<TimeNs, std::pair<GnssFix, Pending>> pending_gnss_;
+  std::map<TimeNs, std::pair<gnss::ObservationEpoch, Pending>> pending_obs_;  // raw epochs (tightly coupled)
+  TimeNs released_obs_ns_ = std::numeric_limits<TimeNs>::min();
+  TimeNs newest_obs_ns_ = std::numeric_limits<TimeNs>::min();
+  // Broadcast navigation received so far (bounded, addNavigation()) and the builder of
+  // each raw epoch's satellites at the current estimate (satellite_epoch_builder.h).
+  void addNavigation(const gnss::NavData& nav);
+  gnss::NavData nav_;
+  std::unique_ptr<gnss::SatelliteEpochBuilder> epoch_builder_;
   TimeNs released_imu_ns_ = std::numeric_limits<TimeNs>::min();
   TimeNs released_gnss_ns_ = std::numeric_limits<TimeNs>::min();
   TimeNs newest_imu_ns_ = std::numeric_limits<TimeNs>::min();
