@@ -91,8 +91,8 @@ Result<std::vector<UpdateSummary>> Estimator::addGnss(const GnssFix& fix) {
 
 Result<std::vector<UpdateSummary>> Estimator::addSatellites(const gnss::SatelliteEpoch& epoch) {
   Impl& m = *impl_;
-  Status bad = checkSatelliteEpoch(epoch, m.last_satellite_t_ns != std::numeric_limits<TimeNs>::min(),
-                                   m.last_satellite_t_ns);
+  Status bad =
+      checkSatelliteEpoch(epoch, m.last_satellite_t_ns != std::numeric_limits<TimeNs>::min(), m.last_satellite_t_ns);
   if (!bad.ok()) {
     ++m.counters.gnss_rejected_input;
     return bad;

@@ -41,8 +41,13 @@ inline ConsensusOptions consensusOptions(const EstimatorOptions& o) {
 
 struct Estimator::Impl {
   explicit Impl(const EstimatorOptions& o)
-      : options(o), screen(o), consensus(consensusOptions(o)),
-        noise_scale(o), pr_noise_scale(o), rr_noise_scale(o), mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
+      : options(o),
+        screen(o),
+        consensus(consensusOptions(o)),
+        noise_scale(o),
+        pr_noise_scale(o),
+        rr_noise_scale(o),
+        mount(o.R_v_b, o.nhc_mount_time_constant_s, o.l_b_nhc_m, o.nhc_mount_calibration, o.nhc_point_calibration) {}
 
   EstimatorOptions options;
   FixScreen screen;  // absolute chi^2 gate + fix-to-fix step test (fix_screen.h)

@@ -142,7 +142,8 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
   // The best satellites (smallest σ) up to the chain solver's row limit.
   std::vector<const gnss::SatelliteMeasurement*> sats;
   for (const gnss::SatelliteMeasurement& s : epoch.sats) sats.push_back(&s);
-  std::stable_sort(sats.begin(), sats.end(), [](const auto* a, const auto* b) { return a->sigma_pr_m < b->sigma_pr_m; });
+  std::stable_sort(sats.begin(), sats.end(),
+                   [](const auto* a, const auto* b) { return a->sigma_pr_m < b->sigma_pr_m; });
   if (static_cast<int>(sats.size()) > kMaxSatellitesPerEpoch) sats.resize(kMaxSatellitesPerEpoch);
 
   const int n = static_cast<int>(sats.size());
@@ -203,6 +204,7 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
   const std::vector<int> rr_groups(nr, 0);
   const SatelliteScreenResult rr_screen = screenSatellites(e_rr, H_rr, rr_groups, w_rr, P_pred, kSatelliteGateSigma);
   std::vector<const gnss::SatelliteMeasurement*> rr_sats;
+  rr_sats.reserve(nr);
   for (int k = 0; k < nr; ++k) rr_sats.push_back(sats[rr_sat[k]]);
   updateNoiseScale(&rr_noise_scale, epoch.t_ns, rr_screen.keep, rr_sats, e_rr, H_rr, w_rr, rr_groups, P_pred);
   std::vector<bool> used(n, false);

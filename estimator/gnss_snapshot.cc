@@ -47,8 +47,7 @@ bool gaussNewton(const PseudorangeFactor& f, int iterations, Eigen::Vector3d* p,
 
 // Velocity and clock drift from the range rates at the antenna p_e (linear least
 // squares: y_i − u_i·v_sat_i = −u_i·v + d), with the χ²/dof factor on its covariance.
-void solveVelocity(const std::vector<gnss::SatelliteMeasurement>& sats, const Eigen::Vector3d& p_e,
-                   SnapshotFix* fix) {
+void solveVelocity(const std::vector<gnss::SatelliteMeasurement>& sats, const Eigen::Vector3d& p_e, SnapshotFix* fix) {
   std::vector<const gnss::SatelliteMeasurement*> with_rate;
   for (const gnss::SatelliteMeasurement& s : sats) {
     if (std::isfinite(s.range_rate_mps) && s.sigma_rr_mps > 0.0) with_rate.push_back(&s);

@@ -18,18 +18,19 @@
 namespace rtfgo {
 
 struct SnapshotOptions {
-  int max_iterations = 10;       // Gauss-Newton iterations, 1
-  double chi2_z = 3.09;          // the residual test passes below the χ²(dof) quantile at this normal quantile (3.09: p = 0.999), 1
-  int min_redundancy = 0;        // residual rows beyond the 3 position unknowns (0: no χ² test at the minimum), 1
-  double max_gdop = 30.0;        // larger: no solution, 1
+  int max_iterations = 10;  // Gauss-Newton iterations, 1
+  double chi2_z =
+      3.09;  // the residual test passes below the χ²(dof) quantile at this normal quantile (3.09: p = 0.999), 1
+  int min_redundancy = 0;  // residual rows beyond the 3 position unknowns (0: no χ² test at the minimum), 1
+  double max_gdop = 30.0;  // larger: no solution, 1
 };
 
 struct SnapshotFix {
-  Eigen::Vector3d p_e_m = Eigen::Vector3d::Zero();          // antenna, ECEF, m
-  Eigen::Matrix3d cov_e_m2 = Eigen::Matrix3d::Identity();   // its covariance, ECEF, m²
-  int satellites = 0;   // used
-  int excluded = 0;     // excluded by the residual test
-  double chi2 = 0.0;    // whitened residual sum of squares, 1
+  Eigen::Vector3d p_e_m = Eigen::Vector3d::Zero();         // antenna, ECEF, m
+  Eigen::Matrix3d cov_e_m2 = Eigen::Matrix3d::Identity();  // its covariance, ECEF, m²
+  int satellites = 0;                                      // used
+  int excluded = 0;                                        // excluded by the residual test
+  double chi2 = 0.0;                                       // whitened residual sum of squares, 1
   // From the range rates at that position (velocity and one clock drift, least squares),
   // when at least 5 satellites have one.
   bool has_velocity = false;

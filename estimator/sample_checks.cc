@@ -67,7 +67,7 @@ Status checkSatelliteEpoch(const gnss::SatelliteEpoch& epoch, bool has_previous,
   }
   if (has_previous && epoch.t_ns <= previous_t_ns) {
     return Status(StatusCode::kOutOfOrder, epoch.t_ns == previous_t_ns ? "duplicate satellite epoch timestamp"
-                                                                        : "satellite epoch before the previous one");
+                                                                       : "satellite epoch before the previous one");
   }
   return Status::Ok();
 }

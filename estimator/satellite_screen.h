@@ -22,9 +22,9 @@
 namespace rtfgo {
 
 struct SatelliteScreenResult {
-  std::vector<bool> keep;        // per satellite
-  int excluded = 0;              // by the test (not counting lone satellites)
-  double max_normalized = 0.0;   // largest |ẽ_i|/√C_ii among the kept, 1
+  std::vector<bool> keep;       // per satellite
+  int excluded = 0;             // by the test (not counting lone satellites)
+  double max_normalized = 0.0;  // largest |ẽ_i|/√C_ii among the kept, 1
 };
 
 SatelliteScreenResult screenSatellites(const Eigen::VectorXd& e, const Eigen::MatrixXd& H,

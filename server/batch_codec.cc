@@ -118,14 +118,15 @@ Result<IngestBatch> decodeBatch(const std::string& payload) {
   Reader r{payload};
   const std::uint8_t version = r.u8();
   if (r.ok && version != kVersion && version != 1) {
-    return Status(StatusCode::kParseError, "stored batch: version " + std::to_string(version) + ", expected 1 or " +
-                                               std::to_string(kVersion));
+    return Status(StatusCode::kParseError,
+                  "stored batch: version " + std::to_string(version) + ", expected 1 or " + std::to_string(kVersion));
   }
   IngestBatch b;
   b.end_of_stream = r.u8() != 0;
   const std::uint32_t n_imu = r.u32(), n_gnss = r.u32();
   // Sizes first: a corrupted count must not allocate gigabytes.
-  const std::size_t samples_bytes = static_cast<std::size_t>(n_imu) * kImuBytes + static_cast<std::size_t>(n_gnss) * kGnssBytes;
+  const std::size_t samples_bytes =
+      static_cast<std::size_t>(n_imu) * kImuBytes + static_cast<std::size_t>(n_gnss) * kGnssBytes;
   const std::size_t rest = r.ok ? payload.size() - r.at : 0;
   if (!r.ok || (version == 1 ? rest != samples_bytes : rest < samples_bytes + 4)) {
     return Status(StatusCode::kParseError, "stored batch: size does not match its sample counts");

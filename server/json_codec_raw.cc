@@ -109,14 +109,25 @@ bool parseEpoch(const json& j, const std::string& at, gnss::ObservationEpoch* ep
 using KeplerField = std::pair<const char*, double gnss::KeplerEphemeris::*>;
 const std::array<KeplerField, 19>& keplerFields() {
   using K = gnss::KeplerEphemeris;
-  static const std::array<KeplerField, 19> f = {{{"toe_sow_s", &K::toe_sow_s}, {"af0_s", &K::af0_s},
-                                                 {"af1", &K::af1}, {"af2_per_s", &K::af2_per_s},
-                                                 {"sqrt_a", &K::sqrt_a}, {"e", &K::e}, {"i0", &K::i0},
-                                                 {"idot", &K::idot}, {"omega0", &K::omega0},
-                                                 {"omega_dot", &K::omega_dot}, {"omega", &K::omega},
-                                                 {"m0", &K::m0}, {"delta_n", &K::delta_n}, {"cuc", &K::cuc},
-                                                 {"cus", &K::cus}, {"crc", &K::crc}, {"crs", &K::crs},
-                                                 {"cic", &K::cic}, {"cis", &K::cis}}};
+  static const std::array<KeplerField, 19> f = {{{"toe_sow_s", &K::toe_sow_s},
+                                                 {"af0_s", &K::af0_s},
+                                                 {"af1", &K::af1},
+                                                 {"af2_per_s", &K::af2_per_s},
+                                                 {"sqrt_a", &K::sqrt_a},
+                                                 {"e", &K::e},
+                                                 {"i0", &K::i0},
+                                                 {"idot", &K::idot},
+                                                 {"omega0", &K::omega0},
+                                                 {"omega_dot", &K::omega_dot},
+                                                 {"omega", &K::omega},
+                                                 {"m0", &K::m0},
+                                                 {"delta_n", &K::delta_n},
+                                                 {"cuc", &K::cuc},
+                                                 {"cus", &K::cus},
+                                                 {"crc", &K::crc},
+                                                 {"crs", &K::crs},
+                                                 {"cic", &K::cic},
+                                                 {"cis", &K::cis}}};
   return f;
 }
 
@@ -263,8 +274,9 @@ void rawGnssJson(const IngestBatch& b, json* batch) {
     }
   }
   json iono = json::object();
-  for (const auto& [key, c] : {std::pair<const char*, const gnss::KlobucharCoefficients*>{"gps", &b.navigation.gps_iono},
-                               {"bds", &b.navigation.bds_iono}}) {
+  for (const auto& [key, c] :
+       {std::pair<const char*, const gnss::KlobucharCoefficients*>{"gps", &b.navigation.gps_iono},
+        {"bds", &b.navigation.bds_iono}}) {
     if (c->valid) iono[key] = {{"alpha", c->alpha}, {"beta", c->beta}};
   }
   if (!iono.empty()) (*batch)["ionosphere"] = std::move(iono);

@@ -17,7 +17,6 @@ namespace rtfgo::server::json_codec::json_fields {
 
 using json = nlohmann::ordered_json;
 
-
 inline ServiceError bad(const std::string& field, const std::string& msg) {
   return makeError(ErrorKind::kBadRequest, msg, field);
 }
@@ -33,10 +32,14 @@ inline bool number(const json& j, double* out) {
   }
   if (j.is_string()) {
     const std::string& s = j.get_ref<const std::string&>();
-    if (s == "NaN" || s == "nan") *out = std::numeric_limits<double>::quiet_NaN();
-    else if (s == "inf" || s == "Infinity") *out = std::numeric_limits<double>::infinity();
-    else if (s == "-inf" || s == "-Infinity") *out = -std::numeric_limits<double>::infinity();
-    else return false;
+    if (s == "NaN" || s == "nan")
+      *out = std::numeric_limits<double>::quiet_NaN();
+    else if (s == "inf" || s == "Infinity")
+      *out = std::numeric_limits<double>::infinity();
+    else if (s == "-inf" || s == "-Infinity")
+      *out = -std::numeric_limits<double>::infinity();
+    else
+      return false;
     return true;
   }
   return false;
@@ -44,7 +47,7 @@ inline bool number(const json& j, double* out) {
 
 // Reads obj[key] as a finite number; err set on failure.
 inline bool getNumber(const json& obj, const char* key, const std::string& at, double* out, ServiceError* err,
-               bool required = true) {
+                      bool required = true) {
   const auto it = obj.find(key);
   if (it == obj.end()) {
     if (required) *err = bad(at + key, "missing field");
@@ -61,7 +64,8 @@ inline bool getNumber(const json& obj, const char* key, const std::string& at, d
   return true;
 }
 
-inline bool getVector3(const json& obj, const char* key, const std::string& at, Eigen::Vector3d* out, ServiceError* err) {
+inline bool getVector3(const json& obj, const char* key, const std::string& at, Eigen::Vector3d* out,
+                       ServiceError* err) {
   const auto it = obj.find(key);
   if (it == obj.end()) {
     *err = bad(at + key, "missing field");

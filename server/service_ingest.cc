@@ -93,8 +93,7 @@ std::optional<ServiceError> Service::validateBatch(const IngestBatch& b) const {
     const std::string at = "observations[" + std::to_string(i) + "]";
     if (std::optional<ServiceError> e = badTime(b.observations[i].t_ns, at)) return e;
     if (i > 0 && b.observations[i].t_ns <= b.observations[i - 1].t_ns) {
-      return makeError(ErrorKind::kInvalidValue, "time going backwards (or repeated) inside the batch",
-                       at + ".t_ns");
+      return makeError(ErrorKind::kInvalidValue, "time going backwards (or repeated) inside the batch", at + ".t_ns");
     }
   }
   return std::nullopt;

@@ -203,9 +203,9 @@ void Session::release(bool flush_all, std::vector<Rejection>* rejected,
     }
   };
   if (!flush_all && pending_obs_.size() > kMaxHeldFixes) {
-    gnss_horizon = std::max(gnss_horizon, std::next(pending_obs_.begin(), static_cast<std::ptrdiff_t>(
-                                                                             pending_obs_.size() - kMaxHeldFixes))
-                                              ->first);
+    gnss_horizon = std::max(
+        gnss_horizon,
+        std::next(pending_obs_.begin(), static_cast<std::ptrdiff_t>(pending_obs_.size() - kMaxHeldFixes))->first);
   }
   // A raw epoch's satellites are built at the current estimate (or, without one, at the
   // epoch's single-point solution) just before it goes in.
@@ -224,8 +224,8 @@ void Session::release(bool flush_all, std::vector<Rejection>* rejected,
     for (;;) {
       const bool fix = !pending_gnss_.empty() && pending_gnss_.begin()->first <= t_ns &&
                        pending_gnss_.begin()->first <= gnss_horizon;
-      const bool obs = !pending_obs_.empty() && pending_obs_.begin()->first <= t_ns &&
-                       pending_obs_.begin()->first <= gnss_horizon;
+      const bool obs =
+          !pending_obs_.empty() && pending_obs_.begin()->first <= t_ns && pending_obs_.begin()->first <= gnss_horizon;
       if (!fix && !obs) break;
       if (fix && (!obs || pending_gnss_.begin()->first <= pending_obs_.begin()->first)) {
         auto node = pending_gnss_.extract(pending_gnss_.begin());
@@ -250,9 +250,8 @@ void Session::release(bool flush_all, std::vector<Rejection>* rejected,
 // replacing the one held (a retransmission); beyond kMaxEphemerides the oldest go.
 void Session::addNavigation(const gnss::NavData& nav) {
   for (const gnss::KeplerEphemeris& k : nav.ephemerides) {
-    auto same = std::find_if(nav_.ephemerides.begin(), nav_.ephemerides.end(), [&](const gnss::KeplerEphemeris& e) {
-      return e.sat == k.sat && e.toe_ns == k.toe_ns;
-    });
+    auto same = std::find_if(nav_.ephemerides.begin(), nav_.ephemerides.end(),
+                             [&](const gnss::KeplerEphemeris& e) { return e.sat == k.sat && e.toe_ns == k.toe_ns; });
     if (same != nav_.ephemerides.end()) {
       *same = k;
     } else {

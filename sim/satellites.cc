@@ -26,8 +26,13 @@ std::vector<Orbit> constellation(const SatelliteSimOptions& o, Rng& rng) {
     int prn = 1;
     for (int p = 0; p < planes; ++p) {
       for (int k = 0; k < per_plane; ++k) {
-        Orbit orb{{sys, prn++}, radius_m, 55.0 * M_PI / 180.0, 2.0 * M_PI * p / planes,
-                  2.0 * M_PI * k / per_plane + 0.4 * p, (rng.uniform() - 0.5) * 2e5, (rng.uniform() - 0.5) * 0.02};
+        Orbit orb{{sys, prn++},
+                  radius_m,
+                  55.0 * M_PI / 180.0,
+                  2.0 * M_PI * p / planes,
+                  2.0 * M_PI * k / per_plane + 0.4 * p,
+                  (rng.uniform() - 0.5) * 2e5,
+                  (rng.uniform() - 0.5) * 0.02};
         orbits.push_back(orb);
       }
     }
@@ -103,7 +108,8 @@ std::vector<SatelliteEpochTruth> simulateSatellites(const SimData& data, const S
       if (el < o.elevation_mask_deg * M_PI / 180.0) continue;
       const double rate = (rangeAt(orb, ts + 1e-3, p_rp, &p_unused) - rangeAt(orb, ts - 1e-3, p_rm, &p_unused)) / 2e-3;
       const double h = 1e-3;
-      const Eigen::Vector3d v_tx = (satelliteEcef(orb, ts - range / kC + h) - satelliteEcef(orb, ts - range / kC - h)) / (2 * h);
+      const Eigen::Vector3d v_tx =
+          (satelliteEcef(orb, ts - range / kC + h) - satelliteEcef(orb, ts - range / kC - h)) / (2 * h);
       const double sin_el = std::max(std::sin(el), 0.1);
       const double iono = o.iono_zenith_m / sin_el, tropo = o.tropo_zenith_m / sin_el;
       const double sat_clock = orb.clock_m + orb.clock_drift_mps * t_rel_s;
@@ -138,7 +144,8 @@ std::vector<SatelliteEpochTruth> simulateSatellites(const SimData& data, const S
     });
     std::sort(visible.begin(), visible.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
     if (canyon && static_cast<int>(visible.size()) > o.max_visible) visible.resize(o.max_visible);
-    std::sort(visible.begin(), visible.end(), [&](const auto& a, const auto& b) { return orbits[a.second].id < orbits[b.second].id; });
+    std::sort(visible.begin(), visible.end(),
+              [&](const auto& a, const auto& b) { return orbits[a.second].id < orbits[b.second].id; });
     for (const auto& v : visible) {
       ep.sats.push_back(all[v.second]);
       ep.nlos_bias_m.push_back(all_nlos[v.second]);

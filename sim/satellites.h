@@ -29,26 +29,26 @@ namespace rtfgo::sim {
 
 struct SatelliteSimOptions {
   bool gps = true, beidou = false;
-  double rate_hz = 1.0;                 // epochs at whole multiples of 1/rate, Hz
+  double rate_hz = 1.0;  // epochs at whole multiples of 1/rate, Hz
   double elevation_mask_deg = 15.0;
-  double sigma_pr_zenith_m = 1.5;       // code σ at zenith; σ(el) = σ_z / sin(el), m
-  double sigma_rr_mps = 0.05;           // range-rate σ, m/s
+  double sigma_pr_zenith_m = 1.5;                    // code σ at zenith; σ(el) = σ_z / sin(el), m
+  double sigma_rr_mps = 0.05;                        // range-rate σ, m/s
   double iono_zenith_m = 4.0, tropo_zenith_m = 2.4;  // vertical delays, m
-  double atmosphere_residual = 0.0;     // fraction of the delays left uncorrected in the measurement, 1
-  double clock_drift_mps = 50.0;        // receiver clock drift, c·ḋt, m/s
-  double clock_rw_mps_sqrt_s = 0.5;     // its random walk, m/s/√s
-  double nlos_prob = 0.0;               // per satellite epoch, probability an NLOS run starts
-  double nlos_min_m = 20.0, nlos_max_m = 150.0;  // NLOS bias range, m
-  double nlos_run_s = 5.0;              // NLOS runs last this long, s
-  std::vector<std::pair<double, double>> canyon_s;  // [start, end) relative to start: only max_visible satellites
+  double atmosphere_residual = 0.0;                  // fraction of the delays left uncorrected in the measurement, 1
+  double clock_drift_mps = 50.0;                     // receiver clock drift, c·ḋt, m/s
+  double clock_rw_mps_sqrt_s = 0.5;                  // its random walk, m/s/√s
+  double nlos_prob = 0.0;                            // per satellite epoch, probability an NLOS run starts
+  double nlos_min_m = 20.0, nlos_max_m = 150.0;      // NLOS bias range, m
+  double nlos_run_s = 5.0;                           // NLOS runs last this long, s
+  std::vector<std::pair<double, double>> canyon_s;   // [start, end) relative to start: only max_visible satellites
   int max_visible = 3;
   std::uint64_t seed = 1;
 };
 
 struct SatelliteEpochTruth {
   TimeNs t_ns = 0;
-  std::vector<gnss::SatelliteMeasurement> sats;  // as a receiver would report them
-  std::vector<double> nlos_bias_m;               // parallel: the NLOS error in each pseudorange, m
+  std::vector<gnss::SatelliteMeasurement> sats;         // as a receiver would report them
+  std::vector<double> nlos_bias_m;                      // parallel: the NLOS error in each pseudorange, m
   Eigen::Vector3d p_e_ant_m = Eigen::Vector3d::Zero();  // true antenna, ECEF, m
 };
 

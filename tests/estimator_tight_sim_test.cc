@@ -44,14 +44,16 @@ TEST(SatelliteSim, MeasurementsMatchTheFactorModelAtTheTruth) {
   for (const sim::SatelliteEpochTruth& ep : epochs) {
     ASSERT_GE(ep.sats.size(), 8u);
     const sim::TruthState x = d.truthExactAt(ep.t_ns);
-    const double pose[kPoseSize] = {x.p_w_b.x(), x.p_w_b.y(), x.p_w_b.z(), x.q_w_b.x(), x.q_w_b.y(), x.q_w_b.z(), x.q_w_b.w()};
+    const double pose[kPoseSize] = {x.p_w_b.x(), x.p_w_b.y(), x.p_w_b.z(), x.q_w_b.x(),
+                                    x.q_w_b.y(), x.q_w_b.z(), x.q_w_b.w()};
     const double sb[kSpeedBiasSize] = {x.v_w.x(), x.v_w.y(), x.v_w.z(), 0, 0, 0, 0, 0, 0};
     std::vector<PseudorangeRow> pr;
     std::vector<RangeRateRow> rr;
     for (const gnss::SatelliteMeasurement& s : ep.sats) {
-      pr.push_back({d.frame.fromEcef(s.p_e_sat_m), correctedPseudorange(s), s.sigma_pr_m, static_cast<int>(s.sat.system)});
-      rr.push_back({d.frame.fromEcef(s.p_e_sat_m), d.frame.R_w_e() * s.v_e_sat_mps, s.range_rate_mps + s.sat_clock_drift_mps,
-                    s.sigma_rr_mps});
+      pr.push_back(
+          {d.frame.fromEcef(s.p_e_sat_m), correctedPseudorange(s), s.sigma_pr_m, static_cast<int>(s.sat.system)});
+      rr.push_back({d.frame.fromEcef(s.p_e_sat_m), d.frame.R_w_e() * s.v_e_sat_mps,
+                    s.range_rate_mps + s.sat_clock_drift_mps, s.sigma_rr_mps});
     }
     // The body rate at the epoch for the lever-arm velocity term.
     const TimeNs dt = 1'000'000;
@@ -159,10 +161,11 @@ TEST(EstimatorTight, ThreeSatellitesInACanyonBeatTheImuAlone) {
         EXPECT_TRUE(r.ok()) << r.status().message();
       }
     });
-    std::printf("seed %llu canyon, horizontal RMSE: loosely coupled %.2f m (%d epochs, %d missing), IMU through "
-                "the canyon %.2f m (%d, %d), tightly coupled %.2f m (%d, %d)\n",
-                static_cast<unsigned long long>(seed), loose.rmse_h_m, loose.epochs, loose.missing, imu_only.rmse_h_m,
-                imu_only.epochs, imu_only.missing, tight.rmse_h_m, tight.epochs, tight.missing);
+    std::printf(
+        "seed %llu canyon, horizontal RMSE: loosely coupled %.2f m (%d epochs, %d missing), IMU through "
+        "the canyon %.2f m (%d, %d), tightly coupled %.2f m (%d, %d)\n",
+        static_cast<unsigned long long>(seed), loose.rmse_h_m, loose.epochs, loose.missing, imu_only.rmse_h_m,
+        imu_only.epochs, imu_only.missing, tight.rmse_h_m, tight.epochs, tight.missing);
     EXPECT_GT(loose.missing, 40);
     EXPECT_EQ(tight.missing, 0);
     EXPECT_LT(tight.rmse_h_m, 2.0);
@@ -212,9 +215,10 @@ TEST(EstimatorTight, NlosBiasesAreScreenedAndTheCovarianceCoversTheError) {
       if (err.cwiseQuotient(e.cov_p_m2.diagonal().cwiseSqrt()).squaredNorm() > 11.34) ++mis;
     }
     const double rmse = std::sqrt(s2 / std::max(n, 1));
-    std::printf("seed %llu NLOS canyon: %d NLOS satellite epochs, %d exclusions, 3D RMSE %.2f m, max %.2f m, "
-                "misleading %.1f %%\n",
-                static_cast<unsigned long long>(seed), nlos, excluded, rmse, max_m, 100.0 * mis / std::max(n, 1));
+    std::printf(
+        "seed %llu NLOS canyon: %d NLOS satellite epochs, %d exclusions, 3D RMSE %.2f m, max %.2f m, "
+        "misleading %.1f %%\n",
+        static_cast<unsigned long long>(seed), nlos, excluded, rmse, max_m, 100.0 * mis / std::max(n, 1));
     EXPECT_GT(nlos, 50);
     EXPECT_LT(rmse, 3.0);
     EXPECT_LT(max_m, 10.0);
@@ -261,11 +265,12 @@ TEST(EstimatorTight, RecoversAfterALongBlackout) {
     so.canyon_s = {{60.0, 150.0}};
     so.max_visible = 0;
     const std::vector<sim::SatelliteEpochTruth> epochs = sim::simulateSatellites(d, so);
-    const Score after = runRealTime(d, optionsFor(d), 165.0, 220.0, [&, k = std::size_t{0}](Estimator& est, TimeNs t) mutable {
-      for (; k < epochs.size() && epochs[k].t_ns <= t; ++k) {
-        ASSERT_TRUE(est.addSatellites(gnss::SatelliteEpoch{epochs[k].t_ns, epochs[k].sats}).ok());
-      }
-    });
+    const Score after =
+        runRealTime(d, optionsFor(d), 165.0, 220.0, [&, k = std::size_t{0}](Estimator& est, TimeNs t) mutable {
+          for (; k < epochs.size() && epochs[k].t_ns <= t; ++k) {
+            ASSERT_TRUE(est.addSatellites(gnss::SatelliteEpoch{epochs[k].t_ns, epochs[k].sats}).ok());
+          }
+        });
     std::printf("seed %llu, 15 s after a 90 s blackout: horizontal RMSE %.2f m (%d epochs, %d missing)\n",
                 static_cast<unsigned long long>(seed), after.rmse_h_m, after.epochs, after.missing);
     EXPECT_EQ(after.missing, 0);

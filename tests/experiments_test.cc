@@ -67,7 +67,8 @@ SmallRun runSmallGrid() {
   fs::remove_all(run.out);
   ExperimentOptions o;
   const std::string drive = test::sourceDir() + "/tests/data/drive-0708";
-  o.datasets = {DatasetSpec{"drive-coast", "drive-0708 coast", drive, drive + "/gnss_coast.pos", {"whole", "coast"}, "", {}}};
+  o.datasets = {
+      DatasetSpec{"drive-coast", "drive-0708 coast", drive, drive + "/gnss_coast.pos", {"whole", "coast"}, "", {}}};
   o.config_path = test::sourceDir() + "/config/estimator.json";
   o.out_dir = run.out;
   o.grid = gridByName("small").value();

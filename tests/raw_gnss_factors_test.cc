@@ -114,8 +114,9 @@ TEST(RangeRateFactor, JacobiansMatchNumeric) {
   for (int trial = 0; trial < 20; ++trial) {
     RangeRateFactor f(randomRateRows(rng, 6), randomVec(rng, 1.0), randomVec(rng, 0.5));
     ASSERT_EQ(f.num_residuals(), 5);
-    test::expectJacobiansMatch(f, {test::randomPoseBlock(rng, 50.0, 1.8), test::randomSpeedBiasBlock(rng, 15.0, 0.2, 0.01)},
-                               {true, false}, 1e-5, true);  // residuals ~1e4: central differences keep ~6 digits
+    test::expectJacobiansMatch(
+        f, {test::randomPoseBlock(rng, 50.0, 1.8), test::randomSpeedBiasBlock(rng, 15.0, 0.2, 0.01)}, {true, false},
+        1e-5, true);  // residuals ~1e4: central differences keep ~6 digits
   }
 }
 

@@ -99,8 +99,8 @@ TEST(RawGnssJson, RoundTripsThroughTheMeasurementsRoute) {
   ASSERT_TRUE(back.ok()) << back.error().message;
   expectSameRaw(b, back.value());
   // The fix-only routes do not read them: refused by name, not dropped.
-  Outcome<IngestBatch> gnss_route = json_codec::parseBatch(R"({"seq": 1, "fixes": [], "observations": []})",
-                                                           json_codec::BatchShape::kGnss);
+  Outcome<IngestBatch> gnss_route =
+      json_codec::parseBatch(R"({"seq": 1, "fixes": [], "observations": []})", json_codec::BatchShape::kGnss);
   ASSERT_FALSE(gnss_route.ok());
   EXPECT_EQ(gnss_route.error().field, "observations");
 }

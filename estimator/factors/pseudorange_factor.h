@@ -36,9 +36,9 @@ namespace rtfgo {
 // One satellite's corrected pseudorange in the world frame.
 struct PseudorangeRow {
   Eigen::Vector3d p_w_sat_m = Eigen::Vector3d::Zero();  // satellite at transmit time, world frame, m
-  double y_m = 0.0;      // pseudorange − sagnac + c·dt_sat − iono − tropo, m
-  double sigma_m = 3.0;  // σ of y, m
-  int clock_group = 0;   // receiver clock index, 0 .. num_groups−1
+  double y_m = 0.0;                                     // pseudorange − sagnac + c·dt_sat − iono − tropo, m
+  double sigma_m = 3.0;                                 // σ of y, m
+  int clock_group = 0;                                  // receiver clock index, 0 .. num_groups−1
 };
 
 // Orthonormal basis (n × (n − k)) of the complement of range(W G): the rows left once

@@ -11,7 +11,9 @@ namespace rtfgo {
 
 RangeRateFactor::RangeRateFactor(std::vector<RangeRateRow> rows, const Eigen::Vector3d& l_b_ant_m,
                                  const Eigen::Vector3d& w_b_radps)
-    : rows_(std::move(rows)), l_b_ant_m_(l_b_ant_m), u_b_mps_(w_b_radps.cross(l_b_ant_m)),
+    : rows_(std::move(rows)),
+      l_b_ant_m_(l_b_ant_m),
+      u_b_mps_(w_b_radps.cross(l_b_ant_m)),
       w_(Eigen::VectorXd::Ones(static_cast<int>(rows_.size()))) {
   setSatelliteWeights(w_);
   assert(Q2t_.rows() > 0 && "RangeRateFactor: needs two satellites (use create() for data that may be bad)");
@@ -95,7 +97,7 @@ bool RangeRateFactor::Evaluate(double const* const* parameters, double* residual
   }
   if (jacobians[1] != nullptr) {
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, kSpeedBiasSize, Eigen::RowMajor>> J(jacobians[1], m,
-                                                                                          kSpeedBiasSize);
+                                                                                         kSpeedBiasSize);
     J.setZero();  // biases: 0 (ω fixed)
     J.leftCols<3>() = J_r_v;
   }

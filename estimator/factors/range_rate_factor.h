@@ -30,8 +30,8 @@ namespace rtfgo {
 struct RangeRateRow {
   Eigen::Vector3d p_w_sat_m = Eigen::Vector3d::Zero();    // satellite at transmit time, world frame, m
   Eigen::Vector3d v_w_sat_mps = Eigen::Vector3d::Zero();  // its Earth-fixed velocity, world frame, m/s
-  double y_mps = 0.0;      // −λ D + c·ḋt_sat, m/s
-  double sigma_mps = 0.1;  // σ of y, m/s
+  double y_mps = 0.0;                                     // −λ D + c·ḋt_sat, m/s
+  double sigma_mps = 0.1;                                 // σ of y, m/s
 };
 
 class RangeRateFactor : public ceres::CostFunction {

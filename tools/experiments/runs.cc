@@ -99,9 +99,10 @@ Scored score(const DatasetTruth& truth, const std::vector<eval::EstimatePoint>& 
 std::string runKey(const replay::ReplayConfig& c, bool fused_only) {
   std::ostringstream k;
   k.precision(17);
-  k << c.dataset_dir << "|" << c.gnss_path << "|" << c.rinex_obs_path << "|" << c.config_path << "|tau=" << (c.tau ? std::to_string(*c.tau) : "-")
-    << "|lag=" << (c.lag_s ? *c.lag_s : -1.0) << "|cap=" << (c.max_propagation_s ? *c.max_propagation_s : -1.0)
-    << "|batch=" << c.batch << "|rate=" << c.output_rate_hz << "|" << c.output_point << "|" << c.noise_set << (fused_only ? "|fused-only" : "");
+  k << c.dataset_dir << "|" << c.gnss_path << "|" << c.rinex_obs_path << "|" << c.config_path
+    << "|tau=" << (c.tau ? std::to_string(*c.tau) : "-") << "|lag=" << (c.lag_s ? *c.lag_s : -1.0)
+    << "|cap=" << (c.max_propagation_s ? *c.max_propagation_s : -1.0) << "|batch=" << c.batch
+    << "|rate=" << c.output_rate_hz << "|" << c.output_point << "|" << c.noise_set << (fused_only ? "|fused-only" : "");
   return k.str();
 }
 

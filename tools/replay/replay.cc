@@ -89,7 +89,8 @@ struct RawInput {
 
 Result<RawInput> readRaw(const ReplayConfig& c, std::vector<std::string>* warnings) {
   RawInput in;
-  if (c.rinex_nav_paths.empty()) return Status(StatusCode::kInvalidArgument, "--rinex-obs needs at least one --rinex-nav");
+  if (c.rinex_nav_paths.empty())
+    return Status(StatusCode::kInvalidArgument, "--rinex-obs needs at least one --rinex-nav");
   Result<gnss::ObservationFile> obs = gnss::readRinexObs(c.rinex_obs_path);
   if (!obs.ok()) return obs.status();
   in.obs = std::move(obs.value());
@@ -114,8 +115,8 @@ Result<ReplayResult> runReplay(const ReplayConfig& c) {
   if (!imu.ok()) return imu.status();
   const bool tight = !c.rinex_obs_path.empty();
   const std::string gnss_path = c.gnss_path.empty() ? c.dataset_dir + "/gnss.pos" : c.gnss_path;
-  Result<std::vector<GnssFix>> gnss = tight ? Result<std::vector<GnssFix>>(std::vector<GnssFix>{})
-                                            : io::readGnss(gnss_path, &gnss_report);
+  Result<std::vector<GnssFix>> gnss =
+      tight ? Result<std::vector<GnssFix>>(std::vector<GnssFix>{}) : io::readGnss(gnss_path, &gnss_report);
   if (!gnss.ok()) return gnss.status();
   Result<RawInput> raw = tight ? readRaw(c, &res.warnings) : Result<RawInput>(RawInput{});
   if (!raw.ok()) return raw.status();
