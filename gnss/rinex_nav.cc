@@ -138,7 +138,13 @@ Result<NavFile> readRinexNav(const std::string& path) {
   if (Status s = parseHeader(in, &h, &file.data); !s.ok()) return s;
   file.version = h.version;
   const bool v2 = h.version < 3.0;
-  auto warn = [&](const std::string& what) { file.warnings.push_back("line " + std::to_string(in.lineNumber()) + ": " + what); };
+  auto warn = [&](const std::string& what) {
+    if (file.warnings.size() < file.kMaxWarnings) {
+      file.warnings.push_back("line " + std::to_string(in.lineNumber()) + ": " + what);
+    } else {
+      ++file.warnings_suppressed;
+    }
+  };
 
   std::string line;
   bool have_line = false;

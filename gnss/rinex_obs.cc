@@ -198,7 +198,13 @@ Result<ObservationFile> readRinexObs(const std::string& path) {
 
   std::string line;
   bool have_line = false;
-  auto warn = [&](const std::string& what) { file.warnings.push_back("line " + std::to_string(in.lineNumber()) + ": " + what); };
+  auto warn = [&](const std::string& what) {
+    if (file.warnings.size() < file.kMaxWarnings) {
+      file.warnings.push_back("line " + std::to_string(in.lineNumber()) + ": " + what);
+    } else {
+      ++file.warnings_suppressed;
+    }
+  };
   while (have_line || in.next(&line)) {
     have_line = false;
     if (line.empty() || line[0] != '>') {

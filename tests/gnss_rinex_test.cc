@@ -146,6 +146,14 @@ TEST(RinexObs, BadRecordsAreSkippedWithWarningsAndTheRestKept) {
   r = readRinexObs(temp("back.obs", obsHeader() + kEpoch2 + kEpoch1));
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->epochs.size(), 1u);
+  // Warnings are capped; the rest are counted.
+  std::string noise;
+  for (int k = 0; k < 300; ++k) noise += "garbage line\n";
+  r = readRinexObs(temp("noise.obs", obsHeader() + kEpoch1 + noise + kEpoch2));
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->epochs.size(), 2u);
+  EXPECT_EQ(r->warnings.size(), ObservationFile::kMaxWarnings);
+  EXPECT_EQ(r->warnings_suppressed, 200u);
   // Event flags: a flag-4 epoch with one header record is read past.
   r = readRinexObs(temp("event.obs", obsHeader() + kEpoch1 + "> 2021  5 17  2 33 13.5000000  4  1\n" +
                                           hdr("changed", "COMMENT") + kEpoch2));

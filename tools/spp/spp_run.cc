@@ -52,11 +52,15 @@ Result<SppRunResult> runSpp(const SppRunOptions& options) {
     Result<gnss::NavFile> n = gnss::readRinexNav(p);
     if (!n.ok()) return n.status();
     for (const std::string& w : n->warnings) result.warnings.push_back(p + ": " + w);
+    if (n->warnings_suppressed > 0) result.warnings.push_back(p + ": " + std::to_string(n->warnings_suppressed) + " more warnings");
     nav.merge(n->data);
   }
   Result<gnss::ObservationFile> obs = gnss::readRinexObs(options.obs_path);
   if (!obs.ok()) return obs.status();
   for (const std::string& w : obs->warnings) result.warnings.push_back(options.obs_path + ": " + w);
+  if (obs->warnings_suppressed > 0) {
+    result.warnings.push_back(options.obs_path + ": " + std::to_string(obs->warnings_suppressed) + " more warnings");
+  }
 
   Eigen::Vector3d p_start = Eigen::Vector3d::Zero();
   for (const gnss::ObservationEpoch& e : obs->epochs) {
