@@ -29,7 +29,7 @@ namespace rtfgo::gnss {
 struct NavFile {
   double version = 0.0;
   NavData data;
-  std::vector<std::string> warnings;  // "line N: ...", the first kMaxWarnings
+  std::vector<std::string> warnings;    // "line N: ...", the first kMaxWarnings
   std::size_t warnings_suppressed = 0;  // beyond the cap (counted only)
   static constexpr std::size_t kMaxWarnings = 100;
 };

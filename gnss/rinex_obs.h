@@ -60,7 +60,7 @@ struct ObservationEpoch {
 struct ObservationFile {
   ObservationHeader header;
   std::vector<ObservationEpoch> epochs;
-  std::vector<std::string> warnings;  // "line N: ...", the first kMaxWarnings
+  std::vector<std::string> warnings;    // "line N: ...", the first kMaxWarnings
   std::size_t warnings_suppressed = 0;  // beyond the cap (counted only)
   static constexpr std::size_t kMaxWarnings = 100;
 };

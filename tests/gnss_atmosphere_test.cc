@@ -21,10 +21,12 @@ TimeNs at(int hour_utc) {
 
 TEST(Klobuchar, NightFloorDaytimeBulgeAndSlantFactor) {
   // The coefficients of hksc137c.21n (GPSA/GPSB).
-  KlobucharCoefficients k{{7.4506e-09, 2.2352e-08, -5.9605e-08, -1.1921e-07}, {8.6016e+04, 8.1920e+04, -1.3107e+05, -5.2429e+05}, true};
+  KlobucharCoefficients k{
+      {7.4506e-09, 2.2352e-08, -5.9605e-08, -1.1921e-07}, {8.6016e+04, 8.1920e+04, -1.3107e+05, -5.2429e+05}, true};
   const Geodetic hk{22.3 * kDeg, 114.18 * kDeg, 10.0};
   // Local night at Hong Kong (UTC 18 h = 02 h local): the 5 ns floor times c.
-  EXPECT_NEAR(klobucharDelay_m(k, hk, 0.0, 90.0 * kDeg, at(18)), 5e-9 * 299792458.0 * (1.0 + 16.0 * std::pow(0.03, 3)), 1e-6);
+  EXPECT_NEAR(klobucharDelay_m(k, hk, 0.0, 90.0 * kDeg, at(18)), 5e-9 * 299792458.0 * (1.0 + 16.0 * std::pow(0.03, 3)),
+              1e-6);
   // Local early afternoon (UTC 06 h = 14 h local): more than the floor, less than 30 m at zenith.
   const double noon = klobucharDelay_m(k, hk, 0.0, 90.0 * kDeg, at(6));
   EXPECT_GT(noon, 3.0);
@@ -50,8 +52,8 @@ TEST(Troposphere, ZenithMagnitudesAndMapping) {
   EXPECT_LT(zenith, 2.8);
   EXPECT_NEAR(std::sqrt(var), 0.12, 1e-3);  // mapping ~1 at zenith
   const double low = sbasMopsTroposphere_m(sea, 10.0 * kDeg, at(6), &var);
-  EXPECT_NEAR(low / zenith, 1.001 / std::sqrt(0.002001 + std::pow(std::sin(10.0 * kDeg), 2)) / (1.001 / std::sqrt(1.002001)),
-              1e-9);
+  EXPECT_NEAR(low / zenith,
+              1.001 / std::sqrt(0.002001 + std::pow(std::sin(10.0 * kDeg), 2)) / (1.001 / std::sqrt(1.002001)), 1e-9);
   // Height lowers it (1600 m: ~18 % less dry delay).
   const Geodetic high{40.1 * kDeg, -105.1 * kDeg, 1600.0};
   EXPECT_LT(sbasMopsTroposphere_m(high, 90.0 * kDeg, at(6), &var), 2.1);
@@ -77,7 +79,8 @@ TEST(GnssOptions, ValidateRefusesNonsense) {
   EXPECT_FALSE(o.validate().ok());
   std::array<bool, kNumSystems> s{};
   EXPECT_TRUE(parseSystems("GC", &s));
-  EXPECT_TRUE(s[static_cast<int>(System::kGps)] && s[static_cast<int>(System::kBeidou)] && !s[static_cast<int>(System::kGalileo)]);
+  EXPECT_TRUE(s[static_cast<int>(System::kGps)] && s[static_cast<int>(System::kBeidou)] &&
+              !s[static_cast<int>(System::kGalileo)]);
   EXPECT_FALSE(parseSystems("GX", &s));
   EXPECT_FALSE(parseSystems("", &s));
   EXPECT_DOUBLE_EQ(chiSquare999(1), 10.8);

@@ -84,7 +84,8 @@ Agreement compare(const std::vector<SppSolution>& ours, const std::vector<GnssFi
   a.common = static_cast<int>(d.size());
   if (d.empty()) return a;
   std::sort(d.begin(), d.end());
-  a.fraction_within = static_cast<double>(std::count_if(d.begin(), d.end(), [](double x) { return x <= 0.5; })) / d.size();
+  a.fraction_within =
+      static_cast<double>(std::count_if(d.begin(), d.end(), [](double x) { return x <= 0.5; })) / d.size();
   a.median_m = d[d.size() / 2];
   a.p95_m = d[static_cast<std::size_t>(0.95 * (d.size() - 1))];
   a.max_m = d.back();
@@ -92,9 +93,10 @@ Agreement compare(const std::vector<SppSolution>& ours, const std::vector<GnssFi
 }
 
 void expectAgreement(const std::string& name, const Agreement& a) {
-  std::printf("[ rnx2rtkp ] %s: ours %d, rnx2rtkp %d, both %d epochs; horizontal within 0.5 m: %.1f %%, median %.4f m, "
-              "95 %% %.4f m, max %.4f m\n",
-              name.c_str(), a.ours, a.ref, a.common, 100.0 * a.fraction_within, a.median_m, a.p95_m, a.max_m);
+  std::printf(
+      "[ rnx2rtkp ] %s: ours %d, rnx2rtkp %d, both %d epochs; horizontal within 0.5 m: %.1f %%, median %.4f m, "
+      "95 %% %.4f m, max %.4f m\n",
+      name.c_str(), a.ours, a.ref, a.common, 100.0 * a.fraction_within, a.median_m, a.p95_m, a.max_m);
   EXPECT_GE(a.fraction_within, 0.95) << name;
   // Both must solve nearly the same epochs (a solver validating almost nothing
   // would pass the first check on a handful).
@@ -127,7 +129,8 @@ void runUrbanNav(const std::string& obs_name, const std::string& ref_name) {
   for (const GnssFix& f : back.value()) {
     auto it = by_t.find(f.t_ns);
     if (it == by_t.end()) continue;
-    const Eigen::Vector3d sd_ours = f.cov_enu_m2.diagonal().cwiseSqrt(), sd_ref = it->second->cov_enu_m2.diagonal().cwiseSqrt();
+    const Eigen::Vector3d sd_ours = f.cov_enu_m2.diagonal().cwiseSqrt(),
+                          sd_ref = it->second->cov_enu_m2.diagonal().cwiseSqrt();
     same_sd += (sd_ours - sd_ref).cwiseAbs().maxCoeff() <= 2e-4 ? 1 : 0;
   }
   EXPECT_GE(same_sd, 0.95 * back->size());
@@ -145,7 +148,8 @@ TEST(SinglePoint, MatchesRnx2rtkpOnWalk) {
   const std::string data = test::sharedDataDir();
   const std::string dir = data + "/walk-0827/rinex";
   if (!std::ifstream(dir + "/gnss_1730.obs")) GTEST_SKIP() << "shared data not found at " << dir;
-  if (std::system("command -v rnx2rtkp >/dev/null 2>&1") != 0) GTEST_SKIP() << "rnx2rtkp (package rtklib) not installed";
+  if (std::system("command -v rnx2rtkp >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "rnx2rtkp (package rtklib) not installed";
   const std::string conf = data + kUrban + "/rinex/spp.conf";
   // spp.conf plus the velocity columns (RTKLIB estvel(), the Doppler solution).
   const std::string conf_vel = test::tempPath("spp", "spp_vel.conf");
@@ -179,7 +183,8 @@ TEST(SinglePoint, MatchesRnx2rtkpOnWalk) {
   }
   ASSERT_GT(dv.size(), 0.9 * run->solutions.size());
   std::sort(dv.begin(), dv.end());
-  const double within = static_cast<double>(std::count_if(dv.begin(), dv.end(), [](double x) { return x <= 0.01; })) / dv.size();
+  const double within =
+      static_cast<double>(std::count_if(dv.begin(), dv.end(), [](double x) { return x <= 0.01; })) / dv.size();
   std::printf("[ rnx2rtkp ] walk-0827 velocity: %zu epochs, within 0.01 m/s: %.1f %%, median %.5f m/s, max %.5f m/s\n",
               dv.size(), 100.0 * within, dv[dv.size() / 2], dv.back());
   EXPECT_GE(within, 0.95);
@@ -224,8 +229,9 @@ TEST(SatelliteMeasurements, ReproduceThePseudorangesAtTheSolution) {
   }
   EXPECT_GT(checked, 20);
   // A position that is not on the Earth is refused.
-  EXPECT_EQ(buildSatelliteMeasurements(obs->epochs[0], nav->data, Eigen::Vector3d::Zero(), o.measurement).status().code(),
-            StatusCode::kInvalidArgument);
+  EXPECT_EQ(
+      buildSatelliteMeasurements(obs->epochs[0], nav->data, Eigen::Vector3d::Zero(), o.measurement).status().code(),
+      StatusCode::kInvalidArgument);
 }
 
 }  // namespace

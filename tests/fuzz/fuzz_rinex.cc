@@ -25,8 +25,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       check(e.flag == 0 || e.flag == 1, "obs: kept an event epoch");
       for (const auto& s : e.sats) {
         check(s.sat.prn >= 1 && s.sat.prn <= 99, "obs: prn out of range");
-        check(!std::isinf(s.pseudorange_m) && !std::isinf(s.doppler_hz) && !std::isinf(s.cn0_dbhz), "obs: infinite value");
-        check(std::isfinite(s.pseudorange_m) || std::isfinite(s.carrier_cycles), "obs: satellite without code or phase");
+        check(!std::isinf(s.pseudorange_m) && !std::isinf(s.doppler_hz) && !std::isinf(s.cn0_dbhz),
+              "obs: infinite value");
+        check(std::isfinite(s.pseudorange_m) || std::isfinite(s.carrier_cycles),
+              "obs: satellite without code or phase");
       }
     }
   } else {

@@ -52,7 +52,8 @@ Result<SppRunResult> runSpp(const SppRunOptions& options) {
     Result<gnss::NavFile> n = gnss::readRinexNav(p);
     if (!n.ok()) return n.status();
     for (const std::string& w : n->warnings) result.warnings.push_back(p + ": " + w);
-    if (n->warnings_suppressed > 0) result.warnings.push_back(p + ": " + std::to_string(n->warnings_suppressed) + " more warnings");
+    if (n->warnings_suppressed > 0)
+      result.warnings.push_back(p + ": " + std::to_string(n->warnings_suppressed) + " more warnings");
     nav.merge(n->data);
   }
   Result<gnss::ObservationFile> obs = gnss::readRinexObs(options.obs_path);
