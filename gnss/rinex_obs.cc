@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "gnss/gnss_time.h"
+#include "gnss/rinex_obs_v2.h"
 #include "gnss/rinex_text.h"
 
 namespace rtfgo::gnss {
@@ -58,9 +59,9 @@ Status parseHeader(LineReader& in, ObservationHeader* h, TimeSystem* ts) {
       std::optional<double> v;
       if (!parseReal(field(line, 0, 9), &v) || !v) return in.failure("malformed RINEX version");
       h->version = *v;
-      if (h->version < 3.0 || h->version >= 4.0) {
+      if (h->version < 2.0 || h->version >= 4.0) {
         return in.failure("RINEX version " + std::to_string(h->version).substr(0, 4) +
-                          " observation files are not supported (3.0x only)");
+                          " observation files are not supported (2.1x, 3.0x)");
       }
       if (field(line, 20, 1) != "O") return in.failure("not an observation file (type '" + std::string(field(line, 20, 1)) + "')");
       const std::string_view sys = field(line, 40, 1);
@@ -188,6 +189,16 @@ bool parseEpochLine(std::string_view line, TimeNs* t, int* flag, int* nsat, doub
 }  // namespace
 
 Result<ObservationFile> readRinexObs(const std::string& path) {
+  {
+    // RINEX 2 has its own layout (gnss/rinex_obs_v2.h).
+    LineReader probe(path);
+    if (!probe.isOpen()) return Status(StatusCode::kIoError, "cannot open '" + path + "'");
+    std::string first;
+    std::optional<double> v;
+    if (probe.next(&first) && parseReal(field(first, 0, 9), &v) && v && *v >= 2.0 && *v < 3.0) {
+      return rinex::readRinexObsVersion2(path);
+    }
+  }
   LineReader in(path);
   if (!in.isOpen()) return Status(StatusCode::kIoError, "cannot open '" + path + "'");
   ObservationFile file;

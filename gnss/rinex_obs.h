@@ -1,5 +1,6 @@
-// RINEX 3.0x observation reader (RINEX 3.05 format definition, sections 5.1
-// and A.2-A.4): the header (version, observation types per system, approximate
+// RINEX observation reader: 3.0x (RINEX 3.05 format definition, sections 5.1
+// and A.2-A.4) and 2.1x (2.11 section 5.1, A1-A3: GPS/GLONASS/Galileo/SBAS
+// with C1 (else P1), L1, D1, S1 as band 1; gnss/rinex_obs_v2.h): the header (version, observation types per system, approximate
 // position, interval) and the epochs with their flags; per satellite the code,
 // phase, Doppler and signal strength of the first frequency band:
 //   GPS L1 (C1C, then P/W/Y/M/S/L/X), GLONASS G1 (1C, 1P), Galileo E1 (1C, 1A,
@@ -9,7 +10,7 @@
 // (RTKLIB rinex.c picks by the same kind of per-header priority).
 //
 // Policy (nothing throws):
-//  * cannot open -> kIoError; not an observation file, RINEX 2 or 4, missing
+//  * cannot open -> kIoError; not an observation file, RINEX 1 or 4, missing
 //    "END OF HEADER", malformed header record -> kParseError "<path>:<line>: why".
 //  * Epochs: flags 0/1 are kept; 2-5 and their special records, 6 (cycle-slip
 //    records) are skipped. A malformed epoch line or satellite record makes the

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "gnss/gnss_time.h"
@@ -95,8 +96,8 @@ TEST(RinexObs, HostileInputGivesErrorsWithLineNumbers) {
   r = readRinexObs(temp("nav-as-obs.obs", hdr("     3.03           N: GNSS NAV DATA    G: GPS", "RINEX VERSION / TYPE")));
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find(":1:"), std::string::npos) << r.status().message();
-  // RINEX 2 observations are refused clearly.
-  r = readRinexObs(temp("v2.obs", hdr("     2.11           OBSERVATION DATA    G (GPS)", "RINEX VERSION / TYPE")));
+  // RINEX 1 is refused clearly.
+  r = readRinexObs(temp("v1.obs", hdr("     1.00           OBSERVATION DATA    G (GPS)", "RINEX VERSION / TYPE")));
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("not supported"), std::string::npos);
   // Truncated header record (number of types cut).
@@ -159,6 +160,63 @@ TEST(RinexObs, BadRecordsAreSkippedWithWarningsAndTheRestKept) {
                                           hdr("changed", "COMMENT") + kEpoch2));
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->epochs.size(), 2u);
+}
+
+// A RINEX 2.11 file: 14 satellites (a continuation line of the satellite list)
+// and 6 observation types (two lines per satellite).
+std::string obsV2(int nsat, bool truncate) {
+  std::string f = hdr("     2.11           OBSERVATION DATA    M (MIXED)", "RINEX VERSION / TYPE") +
+                  hdr(" -1276965.2487 -4717231.7278  4087230.1460", "APPROX POSITION XYZ") +
+                  hdr("     6    C1    L1    D1    S1    P2    L2", "# / TYPES OF OBSERV") + hdr("", "END OF HEADER");
+  char buf[128];
+  std::snprintf(buf, sizeof(buf), " 25  8 28 17 30 39.7480000  0%3d", nsat);
+  std::string epoch = buf;
+  for (int k = 0; k < nsat; ++k) {
+    if (k == 12) epoch += "\n" + std::string(32, ' ');
+    std::snprintf(buf, sizeof(buf), "%c%2d", k % 2 == 0 ? 'G' : 'R', k + 1);
+    epoch += buf;
+  }
+  f += epoch + "\n";
+  for (int k = 0; k < nsat; ++k) {
+    std::snprintf(buf, sizeof(buf), "%14.3f  %14.3f1 %14.3f  %14.3f  %14.3f  \n%14.3f  \n", 2.0e7 + k, 1.0e8 + k,
+                  -100.0 - k, 40.0 + k, 2.0e7 + k + 0.5, 0.0);
+    f += buf;
+  }
+  if (truncate) f.resize(f.size() - 40);
+  return f;
+}
+
+TEST(RinexObs, ReadsRinex211) {
+  auto r = readRinexObs(temp("v2.obs", obsV2(14, false)));
+  ASSERT_TRUE(r.ok()) << r.status().toString();
+  EXPECT_DOUBLE_EQ(r->header.version, 2.11);
+  EXPECT_EQ(r->header.band1_code[static_cast<int>(System::kGps)], "1C");
+  ASSERT_EQ(r->epochs.size(), 1u);
+  ASSERT_EQ(r->epochs[0].sats.size(), 14u);
+  TimeNs t = 0;
+  ASSERT_TRUE(calendarToNs(2025, 8, 28, 17, 30, 39748000000LL, &t));
+  EXPECT_EQ(r->epochs[0].t_ns, t);
+  for (int k = 0; k < 14; ++k) {
+    const SatelliteObservation& o = r->epochs[0].sats[k];
+    EXPECT_EQ(o.sat.prn, k + 1);
+    EXPECT_EQ(o.sat.system, k % 2 == 0 ? System::kGps : System::kGlonass);
+    EXPECT_DOUBLE_EQ(o.pseudorange_m, 2.0e7 + k);
+    EXPECT_DOUBLE_EQ(o.carrier_cycles, 1.0e8 + k);
+    EXPECT_EQ(o.lli, 1);
+    EXPECT_DOUBLE_EQ(o.doppler_hz, -100.0 - k);
+    EXPECT_DOUBLE_EQ(o.cn0_dbhz, 40.0 + k);
+  }
+  // Truncated in the last satellite: the epoch is dropped with a warning ->
+  // no epoch left, an error.
+  r = readRinexObs(temp("v2t.obs", obsV2(14, true)));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("no observation epoch"), std::string::npos);
+  // No observation types: refused at END OF HEADER with its line.
+  std::string no_types = obsV2(2, false);
+  no_types.erase(no_types.find("     6    C1"), 80);
+  r = readRinexObs(temp("v2n.obs", no_types));
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find(":3:"), std::string::npos) << r.status().message();
 }
 
 // The G32 record of walk-0827/rinex/gnss_1730.nav (BSD-3, rtklibexplorer).
