@@ -1,8 +1,8 @@
 // RINEX observation reader: 3.0x (RINEX 3.05 format definition, sections 5.1
 // and A.2-A.4) and 2.1x (2.11 section 5.1, A1-A3: GPS/GLONASS/Galileo/SBAS
-// with C1 (else P1), L1, D1, S1 as band 1; gnss/rinex_obs_v2.h): the header (version, observation types per system, approximate
-// position, interval) and the epochs with their flags; per satellite the code,
-// phase, Doppler and signal strength of the first frequency band:
+// with C1 (else P1), L1, D1, S1 as band 1; gnss/rinex_obs_v2.h): the header (version, observation types per system,
+// approximate position, interval) and the epochs with their flags; per satellite the code, phase, Doppler and signal
+// strength of the first frequency band:
 //   GPS L1 (C1C, then P/W/Y/M/S/L/X), GLONASS G1 (1C, 1P), Galileo E1 (1C, 1A,
 //   1B, 1X, 1Z), BeiDou B1I (2I, 2Q, 2X; RINEX 3.02 "1I" read as 2I), QZSS L1
 //   (1C, 1S, 1L, 1X), SBAS L1 (1C).

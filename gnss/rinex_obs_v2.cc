@@ -44,7 +44,8 @@ Status parseHeader(LineReader& in, ObservationHeader* h, std::vector<std::string
     }
     if (label == "# / TYPES OF OBSERV") {
       std::optional<long long> n;
-      if (!parseInt(field(line, 0, 6), &n) || !n || *n < 1 || *n > 99) return in.failure("malformed number of observation types");
+      if (!parseInt(field(line, 0, 6), &n) || !n || *n < 1 || *n > 99)
+        return in.failure("malformed number of observation types");
       pending = static_cast<int>(*n);
       types->clear();
       for (int k = 0; k < 9 && pending > 0; ++k, --pending) types->push_back(std::string(field(line, 10 + 6 * k, 2)));
@@ -108,9 +109,10 @@ Result<ObservationFile> readRinexObsVersion2(const std::string& path) {
     std::optional<long long> yy, mo, dd, hh, mi, flag, n;
     std::optional<double> sec, clock;
     if (!parseInt(field(line, 1, 2), &yy) || !parseInt(field(line, 4, 2), &mo) || !parseInt(field(line, 7, 2), &dd) ||
-        !parseInt(field(line, 10, 2), &hh) || !parseInt(field(line, 13, 2), &mi) || !parseReal(field(line, 15, 11), &sec) ||
-        !parseInt(field(line, 28, 1), &flag) || !parseInt(field(line, 29, 3), &n) || !flag || !n || *flag < 0 || *flag > 6 ||
-        *n < 0 || *n > 999 || !parseReal(field(line, 68, 12), &clock)) {
+        !parseInt(field(line, 10, 2), &hh) || !parseInt(field(line, 13, 2), &mi) ||
+        !parseReal(field(line, 15, 11), &sec) || !parseInt(field(line, 28, 1), &flag) ||
+        !parseInt(field(line, 29, 3), &n) || !flag || !n || *flag < 0 || *flag > 6 || *n < 0 || *n > 999 ||
+        !parseReal(field(line, 68, 12), &clock)) {
       warn("malformed epoch line, skipped");
       continue;
     }
@@ -122,8 +124,8 @@ Result<ObservationFile> readRinexObsVersion2(const std::string& path) {
     ObservationEpoch epoch;
     TimeNs t = 0;
     if (!yy || !mo || !dd || !hh || !mi || !sec || *sec < 0.0 || *sec >= 61.0 ||
-        !calendarToNs(static_cast<int>(*yy < 80 ? 2000 + *yy : 1900 + *yy), static_cast<int>(*mo), static_cast<int>(*dd),
-                      static_cast<int>(*hh), static_cast<int>(*mi), secondsToNs(*sec), &t)) {
+        !calendarToNs(static_cast<int>(*yy < 80 ? 2000 + *yy : 1900 + *yy), static_cast<int>(*mo),
+                      static_cast<int>(*dd), static_cast<int>(*hh), static_cast<int>(*mi), secondsToNs(*sec), &t)) {
       warn("malformed epoch time, skipped");
       continue;
     }
