@@ -29,7 +29,9 @@ constexpr int kNumSystems = 6;
 struct SatelliteId {
   System system = System::kGps;
   int prn = 0;  // RINEX satellite number (G01 -> 1, C06 -> 6)
-  friend bool operator==(const SatelliteId& a, const SatelliteId& b) { return a.system == b.system && a.prn == b.prn; }
+  friend bool operator==(const SatelliteId& a, const SatelliteId& b) {
+    return a.system == b.system && a.prn == b.prn;
+  }
   friend bool operator<(const SatelliteId& a, const SatelliteId& b) {
     return a.system != b.system ? a.system < b.system : a.prn < b.prn;
   }
@@ -37,20 +39,20 @@ struct SatelliteId {
 
 struct SatelliteMeasurement {
   SatelliteId sat;
-  double pseudorange_m = std::numeric_limits<double>::quiet_NaN();   // raw code pseudorange
-  double range_rate_mps = std::numeric_limits<double>::quiet_NaN();  // −λ·Doppler, NaN: none
+  double pseudorange_m = std::numeric_limits<double>::quiet_NaN();       // raw code pseudorange
+  double range_rate_mps = std::numeric_limits<double>::quiet_NaN();      // −λ·Doppler, NaN: none
   double cn0_dbhz = std::numeric_limits<double>::quiet_NaN();
   Eigen::Vector3d p_e_sat_m = Eigen::Vector3d::Zero();    // ECEF at transmit time, m
   Eigen::Vector3d v_e_sat_mps = Eigen::Vector3d::Zero();  // ECEF velocity at transmit time, m/s
-  double sat_clock_m = 0.0;                               // c·dt_sat incl. relativistic term and group delay, m
-  double sat_clock_drift_mps = 0.0;                       // c·ḋt_sat, m/s
-  double sagnac_m = 0.0;  // ω_e (x_s y_r − y_s x_r) / c at the approximate receiver position, m
-  double iono_m = 0.0;    // ionospheric code delay (Klobuchar / BDS), m
-  double tropo_m = 0.0;   // tropospheric delay (Saastamoinen + mapping), m
+  double sat_clock_m = 0.0;          // c·dt_sat incl. relativistic term and group delay, m
+  double sat_clock_drift_mps = 0.0;  // c·ḋt_sat, m/s
+  double sagnac_m = 0.0;             // ω_e (x_s y_r − y_s x_r) / c at the approximate receiver position, m
+  double iono_m = 0.0;               // ionospheric code delay (Klobuchar / BDS), m
+  double tropo_m = 0.0;              // tropospheric delay (Saastamoinen + mapping), m
   double elevation_rad = 0.0;
   double azimuth_rad = 0.0;
-  double sigma_pr_m = 3.0;    // code σ from the elevation / C/N0 model, m
-  double sigma_rr_mps = 0.1;  // range-rate σ, m/s
+  double sigma_pr_m = 3.0;           // code σ from the elevation / C/N0 model, m
+  double sigma_rr_mps = 0.1;         // range-rate σ, m/s
 };
 
 // The satellites of one receive epoch (GPS time), the input of the tightly coupled path.
