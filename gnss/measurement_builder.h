@@ -18,7 +18,7 @@
 //     (RTKLIB 2.4.3 pntpos.c varerr() and rescode(): eratio 100, a = b =
 //     0.003 m, el floored at 5 deg, f_sys 1 (GLONASS 1.5, SBAS 3), code bias
 //     0.3 m, broadcast ionosphere 50 %; sigma_eph from the URA index table),
-//     then the elevation and C/N0 masks.
+//     plus the optional C/N0 term, then the elevation and C/N0 masks.
 #pragma once
 
 #include <Eigen/Core>
@@ -52,6 +52,10 @@ struct MeasurementOptions {
   double code_bias_sigma_m = 0.3;
   double iono_relative_error = 0.5;
   double doppler_sigma_hz = 1.0;
+  // Optional C/N0 weighting (RTKLIB demo5's stats-errsnr model, off in RTKLIB
+  // 2.4.3): sigma^2 += cn0_sigma_m^2 * 10^(0.1 * max(cn0_max_dbhz - C/N0, 0)).
+  double cn0_sigma_m = 0.0;  // 0: off
+  double cn0_max_dbhz = 52.0;
   double max_ephemeris_sigma_m = 300.0;  // larger URA -> satellite excluded
 
   Status validate() const;

@@ -8,7 +8,8 @@
 //   * GDOP (single-clock geometry of the used satellites) in (0, max_gdop].
 // Velocity (optional, RTKLIB estvel): least squares of the range rates of the
 // used satellites with a Doppler, over velocity + one clock drift, including
-// the Sagnac rate, sigma = doppler_sigma_hz * lambda.
+// the Sagnac rate (the derivative of sagnac_m; RTKLIB's has the opposite
+// sign), sigma = doppler_sigma_hz * lambda.
 #pragma once
 
 #include <Eigen/Core>

@@ -171,7 +171,9 @@ TEST(SinglePoint, MatchesRnx2rtkpOnWalk) {
   auto ref = io::readRtklibPos(ref_path);
   ASSERT_TRUE(ref.ok()) << ref.status().toString();
   expectAgreement("walk-0827", compare(run->solutions, ref.value()));
-  // Doppler velocity against rnx2rtkp's, ENU.
+  // Doppler velocity against rnx2rtkp's, ENU. RTKLIB 2.4.3's resdop() adds the
+  // Sagnac rate with the opposite sign of d(sagnac_m)/dt; the two solutions
+  // differ by twice that term mapped into the velocity (~1.2 cm/s here).
   std::map<TimeNs, const GnssFix*> by_ms;
   for (const GnssFix& f : ref.value()) by_ms[(f.t_ns + 500000) / 1000000] = &f;
   std::vector<double> dv;
@@ -184,8 +186,8 @@ TEST(SinglePoint, MatchesRnx2rtkpOnWalk) {
   ASSERT_GT(dv.size(), 0.9 * run->solutions.size());
   std::sort(dv.begin(), dv.end());
   const double within =
-      static_cast<double>(std::count_if(dv.begin(), dv.end(), [](double x) { return x <= 0.01; })) / dv.size();
-  std::printf("[ rnx2rtkp ] walk-0827 velocity: %zu epochs, within 0.01 m/s: %.1f %%, median %.5f m/s, max %.5f m/s\n",
+      static_cast<double>(std::count_if(dv.begin(), dv.end(), [](double x) { return x <= 0.03; })) / dv.size();
+  std::printf("[ rnx2rtkp ] walk-0827 velocity: %zu epochs, within 0.03 m/s: %.1f %%, median %.5f m/s, max %.5f m/s\n",
               dv.size(), 100.0 * within, dv[dv.size() / 2], dv.back());
   EXPECT_GE(within, 0.95);
 }
@@ -223,9 +225,21 @@ TEST(SatelliteMeasurements, ReproduceThePseudorangesAtTheSolution) {
       const Eigen::Vector3d u = (m.p_e_sat_m - s.p_e_m).normalized();
       const double rr_model = u.dot(m.v_e_sat_mps - s.v_e_mps) + s.clock_drift_mps - m.sat_clock_drift_mps;
       EXPECT_LT(std::fabs(m.range_rate_mps - rr_model), 1.0) << m.sat.prn;
+      EXPECT_LT(std::fabs(m.sagnac_rate_mps), 0.01);
+      EXPECT_GT(std::fabs(m.sagnac_rate_mps), 0.0);
       ++checked;
     }
     for (const SatelliteRejection& r : rejected) EXPECT_NE(r.outcome, SatelliteOutcome::kUsed);
+    // The optional C/N0 term adds exactly cn0_sigma^2 10^(0.1 (52 - C/N0)).
+    MeasurementOptions weighted = o.measurement;
+    weighted.cn0_sigma_m = 0.5;
+    auto ws = buildSatelliteMeasurements(obs->epochs[k], nav->data, s.p_e_m, weighted);
+    ASSERT_TRUE(ws.ok());
+    ASSERT_EQ(ws->size(), ms->size());
+    for (std::size_t i = 0; i < ms->size(); ++i) {
+      const double added = std::pow(ws.value()[i].sigma_pr_m, 2) - std::pow(ms.value()[i].sigma_pr_m, 2);
+      EXPECT_NEAR(added, 0.25 * std::pow(10.0, 0.1 * std::max(52.0 - ms.value()[i].cn0_dbhz, 0.0)), 1e-9);
+    }
   }
   EXPECT_GT(checked, 20);
   // A position that is not on the Earth is refused.

@@ -47,6 +47,9 @@ struct SatelliteMeasurement {
   double sat_clock_m = 0.0;          // c·dt_sat incl. relativistic term and group delay, m
   double sat_clock_drift_mps = 0.0;  // c·ḋt_sat, m/s
   double sagnac_m = 0.0;             // ω_e (x_s y_r − y_s x_r) / c at the approximate receiver position, m
+  // Its rate for a receiver at rest there, ω_e (v_xs y_r − v_ys x_r) / c, m/s (~5 mm/s; the
+  // receiver-velocity part is ~7e-6 per m/s). Set by gnss/measurement_builder.
+  double sagnac_rate_mps = 0.0;
   double iono_m = 0.0;               // ionospheric code delay (Klobuchar / BDS), m
   double tropo_m = 0.0;              // tropospheric delay (Saastamoinen + mapping), m
   double elevation_rad = 0.0;
