@@ -52,7 +52,8 @@ Status MeasurementOptions::validate() const {
   if (!(code_phase_ratio > 0.0 && err_a_m >= 0.0 && err_b_m >= 0.0 && err_a_m + err_b_m > 0.0)) {
     return bad("error model: code_phase_ratio > 0, err_a_m, err_b_m >= 0, not both 0");
   }
-  if (!(cn0_sigma_m >= 0.0 && cn0_max_dbhz > 0.0 && cn0_max_dbhz < 100.0)) return bad("cn0_sigma_m >= 0, cn0_max_dbhz in (0, 100)");
+  if (!(cn0_sigma_m >= 0.0 && cn0_max_dbhz > 0.0 && cn0_max_dbhz < 100.0))
+    return bad("cn0_sigma_m >= 0, cn0_max_dbhz in (0, 100)");
   if (!(code_bias_sigma_m >= 0.0 && iono_relative_error >= 0.0 && doppler_sigma_hz > 0.0 && max_ephemeris_sigma_m > 0.0)) {
     return bad("error model sigmas must be >= 0 (doppler_sigma_hz, max_ephemeris_sigma_m > 0)");
   }
@@ -153,7 +154,8 @@ std::vector<SatelliteMeasurement> applyReceiverModels(const std::vector<Prepared
     const double range = los.norm();
     if (!(range > 0.0)) continue;
     m.sagnac_m = kEarthRate_radps * (m.p_e_sat_m.x() * p_rx.y() - m.p_e_sat_m.y() * p_rx.x()) / kSpeedOfLight_mps;
-    m.sagnac_rate_mps = kEarthRate_radps * (m.v_e_sat_mps.x() * p_rx.y() - m.v_e_sat_mps.y() * p_rx.x()) / kSpeedOfLight_mps;
+    m.sagnac_rate_mps =
+        kEarthRate_radps * (m.v_e_sat_mps.x() * p_rx.y() - m.v_e_sat_mps.y() * p_rx.x()) / kSpeedOfLight_mps;
     double var_iono = 0.0, var_trop = 0.0;
     if (have_position) {
       azimuthElevation(g, los / range, &m.azimuth_rad, &m.elevation_rad);

@@ -52,10 +52,9 @@ void estimateVelocity(const SppOptions& options, SppSolution* sol) {
       // Range rate incl. the time derivative of the Sagnac term
       // w_e (x_s y_r - y_s x_r) / c. (RTKLIB 2.4.3 resdop() adds this term with
       // the opposite sign; the difference is ~1 cm/s, docs/gnss.md.)
-      const double rate = u.dot(m->v_e_sat_mps - v_rx) +
-                          kEarthRate_radps / kSpeedOfLight_mps *
-                              (m->v_e_sat_mps.x() * p.y() + m->p_e_sat_m.x() * v_rx.y() - m->v_e_sat_mps.y() * p.x() -
-                               m->p_e_sat_m.y() * v_rx.x());
+      const double rate = u.dot(m->v_e_sat_mps - v_rx) + kEarthRate_radps / kSpeedOfLight_mps *
+                                                             (m->v_e_sat_mps.x() * p.y() + m->p_e_sat_m.x() * v_rx.y() -
+                                                              m->v_e_sat_mps.y() * p.x() - m->p_e_sat_m.y() * v_rx.x());
       const double w = 1.0 / (m->sigma_rr_mps * m->sigma_rr_mps);
       const double r = m->range_rate_mps - (rate + x[3] - m->sat_clock_drift_mps);
       const Eigen::Vector4d h(-u.x(), -u.y(), -u.z(), 1.0);
