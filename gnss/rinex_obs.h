@@ -1,7 +1,8 @@
-// RINEX 3.0x observation reader (RINEX 3.05 format definition, sections 5.1
-// and A.2-A.4): the header (version, observation types per system, approximate
-// position, interval) and the epochs with their flags; per satellite the code,
-// phase, Doppler and signal strength of the first frequency band:
+// RINEX observation reader: 3.0x (RINEX 3.05 format definition, sections 5.1
+// and A.2-A.4) and 2.1x (2.11 section 5.1, A1-A3: GPS/GLONASS/Galileo/SBAS
+// with C1 (else P1), L1, D1, S1 as band 1; gnss/rinex_obs_v2.h): the header (version, observation types per system,
+// approximate position, interval) and the epochs with their flags; per satellite the code, phase, Doppler and signal
+// strength of the first frequency band:
 //   GPS L1 (C1C, then P/W/Y/M/S/L/X), GLONASS G1 (1C, 1P), Galileo E1 (1C, 1A,
 //   1B, 1X, 1Z), BeiDou B1I (2I, 2Q, 2X; RINEX 3.02 "1I" read as 2I), QZSS L1
 //   (1C, 1S, 1L, 1X), SBAS L1 (1C).
@@ -9,7 +10,7 @@
 // (RTKLIB rinex.c picks by the same kind of per-header priority).
 //
 // Policy (nothing throws):
-//  * cannot open -> kIoError; not an observation file, RINEX 2 or 4, missing
+//  * cannot open -> kIoError; not an observation file, RINEX 1 or 4, missing
 //    "END OF HEADER", malformed header record -> kParseError "<path>:<line>: why".
 //  * Epochs: flags 0/1 are kept; 2-5 and their special records, 6 (cycle-slip
 //    records) are skipped. A malformed epoch line or satellite record makes the
@@ -60,7 +61,9 @@ struct ObservationEpoch {
 struct ObservationFile {
   ObservationHeader header;
   std::vector<ObservationEpoch> epochs;
-  std::vector<std::string> warnings;  // "line N: ..."
+  std::vector<std::string> warnings;    // "line N: ...", the first kMaxWarnings
+  std::size_t warnings_suppressed = 0;  // beyond the cap (counted only)
+  static constexpr std::size_t kMaxWarnings = 100;
 };
 
 Result<ObservationFile> readRinexObs(const std::string& path);
