@@ -105,7 +105,10 @@ class HttpTransport final : public Transport {
   // One request with retries on transient failure: no response (connection
   // refused / dropped / timed out), 429, 503. The body is re-sent unchanged,
   // so an ingest retry carries the same seq and the server deduplicates it.
-  Result<Reply> request(const char* method, const std::string& path, const std::string& body = "") {
+  // vehicle_id: sent as X-Rtfgo-Vehicle, for load balancers that route by
+  // vehicle (a create's path does not name it).
+  Result<Reply> request(const char* method, const std::string& path, const std::string& body = "",
+                        const std::string& vehicle_id = "") {
     if (!valid_) return Status(StatusCode::kInvalidArgument, "client: malformed URL '" + url_ + "' (want http://HOST:PORT)");
     const int attempts = std::max(1, options_.max_attempts);
     double wait_s = options_.backoff_initial_s;
@@ -123,7 +126,7 @@ class HttpTransport final : public Transport {
         std::lock_guard<std::mutex> l(stats_mu_);
         ++retries_;
       }
-      httplib::Result r = send(method, path, body);
+      httplib::Result r = send(method, path, body, vehicle_id);
       if (!r) {
         last_error = "no response from " + url_ + path + ": " + httplib::to_string(r.error());
         if (more(a)) continue;
@@ -150,8 +153,8 @@ class HttpTransport final : public Transport {
   }
 
 
-  Status createSession(const std::string&, const std::string& body_json) override {
-    Result<Reply> r = expectOk(request("POST", "/v1/sessions", body_json));
+  Status createSession(const std::string& vehicle_id, const std::string& body_json) override {
+    Result<Reply> r = expectOk(request("POST", "/v1/sessions", body_json, vehicle_id));
     return r.ok() ? Status::Ok() : r.status();
   }
 
@@ -218,12 +221,15 @@ class HttpTransport final : public Transport {
   }
 
  private:
-  httplib::Result send(const char* method, const std::string& path, const std::string& body) {
+  httplib::Result send(const char* method, const std::string& path, const std::string& body,
+                       const std::string& vehicle_id) {
     std::lock_guard<std::mutex> l(http_mu_);  // httplib::Client: one request at a time
     const std::string m = method;
-    if (m == "GET") return http_->Get(path.c_str());
-    if (m == "DELETE") return http_->Delete(path.c_str());
-    return http_->Post(path.c_str(), body, "application/json");
+    httplib::Headers headers;
+    if (!vehicle_id.empty()) headers.emplace("X-Rtfgo-Vehicle", vehicle_id);
+    if (m == "GET") return http_->Get(path, headers);
+    if (m == "DELETE") return http_->Delete(path, headers);
+    return http_->Post(path, headers, body, "application/json");
   }
 
   ClientOptions options_;

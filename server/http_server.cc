@@ -15,6 +15,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
 
 #include "server/auth.h"
 #include "server/clock.h"
@@ -26,6 +28,9 @@ namespace rtfgo::server {
 namespace {
 
 constexpr const char* kJson = "application/json";
+// Names the vehicle of a request whose path does not (POST /v1/sessions), for
+// load balancers that route by vehicle (openapi.yaml, docs/deploy.md).
+constexpr const char* kVehicleHeader = "X-Rtfgo-Vehicle";
 
 void sendError(httplib::Response& res, const ServiceError& e) {
   res.status = httpStatus(e.kind);
@@ -87,9 +92,17 @@ void healthGets(httplib::Server* h, Service* svc) {
     res.set_content("{\"status\":\"ok\"}", kJson);
   });
   h->Get("/readyz", [svc](const httplib::Request&, httplib::Response& res) {
-    const bool ready = svc->ready();
-    res.status = ready ? 200 : 503;
-    res.set_content(ready ? "{\"status\":\"ready\"}" : "{\"status\":\"shutting_down\"}", kJson);
+    const std::optional<std::string> why = svc->notReadyReason();
+    if (!why) {
+      res.set_content("{\"status\":\"ready\"}", kJson);
+      return;
+    }
+    res.status = 503;
+    res.set_header("Retry-After", "1");
+    nlohmann::json j;
+    j["status"] = *why == "shutting down" ? "shutting_down" : "not_ready";
+    j["reason"] = *why;
+    res.set_content(j.dump(), kJson);
   });
 }
 
@@ -257,6 +270,15 @@ void HttpServer::routes() {
     if (!jsonBody(svc, req, res)) return;
     Outcome<SessionSpec> spec = json_codec::parseSessionSpec(req.body);
     if (!spec.ok()) return fail(svc, res, spec.error());
+    // The routing header (a load balancer hashes on it, deploy/nginx/rtfgo.conf)
+    // must name the vehicle of the body, else the session lands on a server
+    // its later requests (routed by the path) do not reach.
+    if (req.has_header(kVehicleHeader) && req.get_header_value(kVehicleHeader) != spec->vehicle_id) {
+      return fail(svc, res,
+                  makeError(ErrorKind::kInvalidValue,
+                            std::string(kVehicleHeader) + " names another vehicle than the body's vehicle_id",
+                            "vehicle_id"));
+    }
     Outcome<SessionInfo> s = svc->createSession(spec.value());
     if (!s.ok()) return fail(svc, res, s.error());
     res.status = 201;

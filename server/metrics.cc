@@ -64,6 +64,8 @@ std::string Metrics::prometheus(const Gauges& g) const {
   }
   counter(&out, "rtfgo_sessions_created_total", "Sessions created.", sessions_created.load());
   counter(&out, "rtfgo_sessions_deleted_total", "Sessions deleted by request.", sessions_deleted.load());
+  counter(&out, "rtfgo_sessions_claimed_total", "Open sessions taken over from the shared store.",
+          sessions_claimed.load());
   counter(&out, "rtfgo_sessions_idle_closed_total", "Sessions closed by the idle timeout.",
           sessions_idle_closed.load());
   counter(&out, "rtfgo_batches_total", "Ingest batches by outcome.", batches_applied.load(),

@@ -31,6 +31,7 @@ class Histogram {
 
 struct Metrics {
   std::atomic<std::uint64_t> sessions_created{0}, sessions_deleted{0}, sessions_idle_closed{0};
+  std::atomic<std::uint64_t> sessions_claimed{0};  // taken over from a shared store (another server's before)
   std::atomic<std::uint64_t> batches_applied{0}, batches_duplicate{0}, batches_rejected{0};
   std::atomic<std::uint64_t> imu_in{0}, gnss_in{0}, imu_rejected{0}, gnss_rejected{0};
   std::array<std::atomic<std::uint64_t>, kErrorKindCount> errors{};  // by ErrorKind

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <algorithm>
 #include <deque>
 #include <iterator>
 #include <map>
@@ -49,14 +50,15 @@ CREATE TABLE leases (
   expires_at TIMESTAMPTZ NOT NULL  -- the database's clock: servers' clocks may disagree
 );
 )sql"},
+    {3, R"sql(
+-- Ownership per session (several servers on one database): the server and
+-- lease token that created or last claimed each open session. A lease row is
+-- now one server's, named by its owner id.
+ALTER TABLE sessions ADD COLUMN owner TEXT, ADD COLUMN owner_token BIGINT;
+CREATE INDEX sessions_open_by_vehicle ON sessions(vehicle_id) WHERE ended_utc_ns IS NULL;
+DELETE FROM leases WHERE name = 'sessions';
+)sql"},
 };
-
-// A std::string that lives as long as the program: Params keeps pointers to
-// its values until exec().
-const std::string& leaseName() {
-  static const std::string name = "sessions";
-  return name;
-}
 
 // Any constant: serializes the migrations of servers opening the same database at once.
 constexpr std::int64_t kMigrationLockId = 0x7274'6667'6f00'0001;  // "rtfgo" 1
@@ -171,7 +173,7 @@ PostgresStore::~PostgresStore() {
   // a failure here (database down) only means that it waits.
   (void)transaction("release lease", [&](PGconn* c) -> Status {
     Params p;
-    p.text(leaseName());
+    p.text(owner_id_);
     p.int64(token_);
     const PgResult r = p.exec(c, "UPDATE leases SET expires_at = '-infinity' WHERE name = $1 AND token = $2");
     return check(*pool_, c, r, PGRES_COMMAND_OK, "release lease");
@@ -267,7 +269,7 @@ Status PostgresStore::tryAcquireLease(bool* acquired) {
   std::int64_t left_ms = 0;
   Status s = transaction("acquire lease", [&](PGconn* c) -> Status {
     Params p;
-    p.text(leaseName());
+    p.text(owner_id_);
     p.text(owner_id_);
     p.int64(lease_ttl_ms_);
     // Free (no row, expired, released) or held under our own id: taken, the
@@ -282,11 +284,12 @@ Status PostgresStore::tryAcquireLease(bool* acquired) {
     if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "acquire lease"); !e.ok()) return e;
     if (PQntuples(r.get()) == 1 && int64Column(r.get(), 0)) {
       token_ = int64At(r.get(), 0, 0);
+      renewed_mono_ns_ = std::chrono::steady_clock::now().time_since_epoch().count();
       *acquired = true;
       return Status::Ok();
     }
     Params q;
-    q.text(leaseName());
+    q.text(owner_id_);
     const PgResult h = q.exec(c,
                               "SELECT owner, ceil(extract(epoch FROM expires_at - clock_timestamp()) * 1000)::BIGINT "
                               "FROM leases WHERE name = $1");
@@ -315,9 +318,10 @@ Status PostgresStore::acquireLease(double wait_s) {
 }
 
 Status PostgresStore::renewLease() {
+  const std::int64_t started_ns = std::chrono::steady_clock::now().time_since_epoch().count();
   return transaction("renew lease", [&](PGconn* c) -> Status {
     Params p;
-    p.text(leaseName());
+    p.text(owner_id_);
     p.int64(token_);
     p.int64(lease_ttl_ms_);
     const PgResult r = p.exec(c,
@@ -326,7 +330,11 @@ Status PostgresStore::renewLease() {
     if (Status e = check(*pool_, c, r, PGRES_COMMAND_OK, "renew lease"); !e.ok()) return e;
     // Still ours even if it expired meanwhile (the database was down): the
     // token did not move, so nobody else has written.
-    if (std::atoll(PQcmdTuples(r.get())) != 1) lost_ = true;
+    if (std::atoll(PQcmdTuples(r.get())) != 1) {
+      lost_ = true;
+    } else {
+      renewed_mono_ns_ = started_ns;  // the expiry counts from before the statement was sent
+    }
     return Status::Ok();
   });
 }
@@ -344,7 +352,7 @@ void PostgresStore::renewLoop() {
 
 Status PostgresStore::checkLease(PGconn* c) {
   Params p;
-  p.text(leaseName());
+  p.text(owner_id_);
   p.int64(token_);
   // FOR SHARE, not FOR KEY SHARE: the takeover's UPDATE (token, a non-key
   // column) must wait for this transaction, else it could commit between
@@ -358,13 +366,52 @@ Status PostgresStore::checkLease(PGconn* c) {
                                                      "' was taken over; this server no longer writes");
 }
 
-Status PostgresStore::writeTransaction(const char* what, const std::function<Status(PGconn*)>& body) {
+Result<std::vector<std::int64_t>> PostgresStore::ownedKeys(PGconn* c, const std::vector<std::int64_t>& keys) {
+  Params p;
+  p.text(owner_id_);
+  p.int64(token_);
+  std::string sql = "SELECT key FROM sessions WHERE owner = $1 AND owner_token = $2 AND key IN (";
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    sql += (i == 0 ? "$" : ",$") + std::to_string(p.size() + 1);
+    p.int64(keys[i]);
+  }
+  // FOR SHARE, not FOR KEY SHARE: a claim's UPDATE of the owner (a non-key
+  // column) must wait for this transaction, else it could commit between this
+  // check and our COMMIT and its server load the session without our write.
+  sql += ") FOR SHARE";
+  const PgResult r = p.exec(c, sql);
+  if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "check session owner"); !e.ok()) return e;
+  if (PQnfields(r.get()) != 1 || (PQntuples(r.get()) > 0 && !int64Column(r.get(), 0))) {
+    return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): session owner: bad columns");
+  }
+  std::vector<std::int64_t> owned;
+  for (int i = 0; i < PQntuples(r.get()); ++i) owned.push_back(int64At(r.get(), i, 0));
+  return owned;
+}
+
+namespace {
+
+Status notOwned(const PgPool& pool, std::int64_t key, const std::string& owner_id) {
+  return Status(StatusCode::kFailedPrecondition, "session store postgres (" + pool.where() + "): session " +
+                                                     std::to_string(key) + " is owned by another server than '" +
+                                                     owner_id + "' since its takeover; this server no longer writes it");
+}
+
+}  // namespace
+
+Status PostgresStore::writeTransaction(const char* what, std::int64_t key,
+                                       const std::function<Status(PGconn*)>& body) {
   if (lost_) {
     return Status(StatusCode::kFailedPrecondition,
                   "session store postgres (" + pool_->where() + "): lease lost: '" + owner_id_ + "' no longer writes");
   }
   return transaction(what, [&](PGconn* c) -> Status {
     if (Status s = checkLease(c); !s.ok()) return s;
+    if (key != 0) {
+      Result<std::vector<std::int64_t>> owned = ownedKeys(c, {key});
+      if (!owned.ok()) return owned.status();
+      if (owned->empty()) return notOwned(*pool_, key, owner_id_);
+    }
     return body(c);
   });
 }
@@ -372,13 +419,30 @@ Status PostgresStore::writeTransaction(const char* what, const std::function<Sta
 Result<std::int64_t> PostgresStore::createSession(const std::string& vehicle_id, const std::string& spec_json,
                                                   std::int64_t created_utc_ns) {
   std::int64_t key = 0;
-  Status s = writeTransaction("create session", [&](PGconn* c) -> Status {
+  Status s = writeTransaction("create session", 0, [&](PGconn* c) -> Status {
+    // Creates of one vehicle on several servers at once (a routing change)
+    // are serialised here: the second finds the first's open row and is
+    // refused, so a vehicle never has two open sessions owned by two servers.
+    Params v;
+    v.text(vehicle_id);
+    const PgResult l = v.exec(c, "SELECT pg_advisory_xact_lock(hashtextextended($1, 16))");
+    if (Status e = check(*pool_, c, l, PGRES_TUPLES_OK, "create session lock"); !e.ok()) return e;
+    const PgResult o = v.exec(c, "SELECT COALESCE(owner, '') FROM sessions WHERE vehicle_id = $1 AND ended_utc_ns IS NULL");
+    if (Status e = check(*pool_, c, o, PGRES_TUPLES_OK, "create session check"); !e.ok()) return e;
+    if (PQntuples(o.get()) > 0) {
+      return Status(StatusCode::kFailedPrecondition, "session store postgres (" + pool_->where() + "): vehicle '" +
+                                                         vehicle_id + "' has an open session (owner '" +
+                                                         bytesAt(o.get(), 0, 0) + "')");
+    }
     Params p;
     p.text(vehicle_id);
     p.text(spec_json);
     p.int64(created_utc_ns);
-    const PgResult r =
-        p.exec(c, "INSERT INTO sessions(vehicle_id, spec_json, created_utc_ns) VALUES($1, $2, $3) RETURNING key");
+    p.text(owner_id_);
+    p.int64(token_);
+    const PgResult r = p.exec(c,
+                              "INSERT INTO sessions(vehicle_id, spec_json, created_utc_ns, owner, owner_token) "
+                              "VALUES($1, $2, $3, $4, $5) RETURNING key");
     if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "create session"); !e.ok()) return e;
     if (PQntuples(r.get()) != 1 || !int64Column(r.get(), 0)) {
       return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): create session: no key");
@@ -391,7 +455,7 @@ Result<std::int64_t> PostgresStore::createSession(const std::string& vehicle_id,
 }
 
 Status PostgresStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
-  PendingAppend me{key, &batch, false, Status::Ok()};
+  PendingAppend me{key, &batch, false, Status::Ok(), Status::Ok()};
   std::unique_lock<std::mutex> lock(queue_mu_);
   queue_.push_back(&me);
   // Leader / followers as in SqliteStore::appendBatch: whoever finds no
@@ -408,7 +472,7 @@ Status PostgresStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
     const Status s = commitGroup(group);
     lock.lock();
     for (PendingAppend* p : group) {
-      p->status = s;
+      p->status = s.ok() ? p->refused : s;
       p->done = true;
     }
     committing_ = false;
@@ -418,40 +482,59 @@ Status PostgresStore::appendBatch(std::int64_t key, const StoredBatch& batch) {
 }
 
 Status PostgresStore::commitGroup(const std::vector<PendingAppend*>& group) {
-  // One multi-row INSERT: one round trip and one COMMIT for the whole group,
-  // all or nothing (every member gets the outcome). 4 parameters a row, far
-  // below libpq's 65535 (the group is at most one append per worker thread).
-  std::string sql = "INSERT INTO batches(session_key, seq, receive_utc_ns, payload) VALUES ";
-  Params p;
-  std::size_t bytes = 0;
-  for (const PendingAppend* a : group) {
-    const std::size_t n = p.size();
-    sql += (n == 0 ? "(" : ",(") + std::string("$") + std::to_string(n + 1) + ",$" + std::to_string(n + 2) + ",$" +
-           std::to_string(n + 3) + ",$" + std::to_string(n + 4) + ")";
-    p.int64(a->key);
-    p.uint64(a->batch->seq);
-    p.int64(a->batch->receive_utc_ns);
-    p.bytea(a->batch->payload);
-    bytes += a->batch->payload.size();
+  if (lost_) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "session store postgres (" + pool_->where() + "): lease lost: '" + owner_id_ + "' no longer writes");
   }
-  Status s = writeTransaction("append batch", [&](PGconn* c) -> Status {
+  // One multi-row INSERT of the members whose sessions this server still
+  // owns: one round trip and one COMMIT for them all. A member whose session
+  // was claimed by another server is refused alone (its status set here); the
+  // others share the transaction's outcome. 4 parameters a row, far below
+  // libpq's 65535 (the group is at most one append per worker thread).
+  std::size_t bytes = 0, inserted = 0;
+  Status s = transaction("append batch", [&](PGconn* c) -> Status {
+    if (Status e = checkLease(c); !e.ok()) return e;
+    std::vector<std::int64_t> keys;
+    for (const PendingAppend* a : group) keys.push_back(a->key);
+    Result<std::vector<std::int64_t>> owned = ownedKeys(c, keys);
+    if (!owned.ok()) return owned.status();
+    std::string sql = "INSERT INTO batches(session_key, seq, receive_utc_ns, payload) VALUES ";
+    Params p;
+    bytes = inserted = 0;
+    for (PendingAppend* a : group) {
+      if (std::find(owned->begin(), owned->end(), a->key) == owned->end()) {
+        a->refused = notOwned(*pool_, a->key, owner_id_);
+        continue;
+      }
+      a->refused = Status::Ok();
+      const std::size_t n = p.size();
+      sql += (n == 0 ? "(" : ",(") + std::string("$") + std::to_string(n + 1) + ",$" + std::to_string(n + 2) + ",$" +
+             std::to_string(n + 3) + ",$" + std::to_string(n + 4) + ")";
+      p.int64(a->key);
+      p.uint64(a->batch->seq);
+      p.int64(a->batch->receive_utc_ns);
+      p.bytea(a->batch->payload);
+      bytes += a->batch->payload.size();
+      ++inserted;
+    }
+    if (inserted == 0) return Status::Ok();
     const PgResult r = p.exec(c, sql);
     if (Status e = check(*pool_, c, r, PGRES_COMMAND_OK, "append batch"); !e.ok()) return e;
-    if (std::atoll(PQcmdTuples(r.get())) != static_cast<long long>(group.size())) {
+    if (std::atoll(PQcmdTuples(r.get())) != static_cast<long long>(inserted)) {
       return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): append batch: " +
-                                              PQcmdTuples(r.get()) + " rows of " + std::to_string(group.size()));
+                                              PQcmdTuples(r.get()) + " rows of " + std::to_string(inserted));
     }
     return Status::Ok();
   });
   if (!s.ok()) return s;
   std::lock_guard<std::mutex> lock(counters_mu_);
-  counters_.batches_written += group.size();
+  counters_.batches_written += inserted;
   counters_.bytes_written += bytes;
   return Status::Ok();
 }
 
 Status PostgresStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {
-  return writeTransaction("mark session ended", [&](PGconn* c) -> Status {
+  return writeTransaction("mark session ended", key, [&](PGconn* c) -> Status {
     Params p;
     p.int64(key);
     p.int64(ended_utc_ns);
@@ -461,7 +544,7 @@ Status PostgresStore::markEnded(std::int64_t key, std::int64_t ended_utc_ns) {
 }
 
 Status PostgresStore::eraseSession(std::int64_t key) {
-  return writeTransaction("erase session", [&](PGconn* c) -> Status {
+  return writeTransaction("erase session", key, [&](PGconn* c) -> Status {
     Params p;
     p.int64(key);
     const PgResult r = p.exec(c, "DELETE FROM sessions WHERE key = $1");  // batches: ON DELETE CASCADE
@@ -541,6 +624,83 @@ Result<StoredSession> PostgresStore::loadSession(std::int64_t key) {
   return std::move(out.front());
 }
 
+Result<StoredSession> PostgresStore::claimOpenSession(const std::string& vehicle_id) {
+  if (lost_) {
+    return Status(StatusCode::kFailedPrecondition,
+                  "session store postgres (" + pool_->where() + "): lease lost: '" + owner_id_ + "' no longer claims");
+  }
+  std::vector<StoredSession> out;
+  std::string holder;
+  std::int64_t left_ms = 0;
+  Status s = transaction("claim session", [&](PGconn* c) -> Status {
+    out.clear();
+    Params p;
+    p.text(vehicle_id);
+    // The newest open row (an older one is superseded, as in recovery); FOR
+    // UPDATE waits for the write transactions of its owner holding the row, so
+    // the batches read below include every one they committed.
+    const PgResult r = p.exec(
+        c,
+        "SELECT s.key, COALESCE(s.owner, ''), COALESCE(s.owner_token, 0), "
+        "CASE WHEN s.owner IS NOT NULL AND l.token = s.owner_token AND l.expires_at > clock_timestamp() "
+        "THEN ceil(extract(epoch FROM l.expires_at - clock_timestamp()) * 1000)::BIGINT ELSE 0::BIGINT END "
+        "FROM sessions s LEFT JOIN leases l ON l.name = s.owner "
+        "WHERE s.vehicle_id = $1 AND s.ended_utc_ns IS NULL ORDER BY s.key DESC LIMIT 1 FOR UPDATE OF s");
+    if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "claim session"); !e.ok()) return e;
+    if (PQntuples(r.get()) == 0) return Status::Ok();
+    if (PQnfields(r.get()) != 4 || !int64Column(r.get(), 0) || !int64Column(r.get(), 2) || !int64Column(r.get(), 3)) {
+      return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): claim: bad columns");
+    }
+    const std::int64_t key = int64At(r.get(), 0, 0);
+    const std::string owner = bytesAt(r.get(), 0, 1);
+    const bool mine = owner == owner_id_ && int64At(r.get(), 0, 2) == token_;
+    left_ms = int64At(r.get(), 0, 3);
+    if (!mine && left_ms > 0) {
+      holder = owner;
+      return Status::Ok();
+    }
+    if (!mine) {
+      Params q;
+      q.int64(key);
+      q.text(owner_id_);
+      q.int64(token_);
+      const PgResult u = q.exec(c, "UPDATE sessions SET owner = $2, owner_token = $3 WHERE key = $1");
+      if (Status e = check(*pool_, c, u, PGRES_COMMAND_OK, "claim session"); !e.ok()) return e;
+    }
+    std::map<std::int64_t, std::size_t> index;
+    Params k;
+    k.int64(key);
+    const PgResult ss = k.exec(c, std::string(kSessionColumns) + " WHERE key = $1");
+    if (Status e = check(*pool_, c, ss, PGRES_TUPLES_OK, "claim session row"); !e.ok()) return e;
+    if (Status e = appendSessionRows(*pool_, ss.get(), &index, &out); !e.ok()) return e;
+    const PgResult bs =
+        k.exec(c, "SELECT session_key, seq, receive_utc_ns, payload FROM batches WHERE session_key = $1 ORDER BY id");
+    if (Status e = check(*pool_, c, bs, PGRES_TUPLES_OK, "claim session batches"); !e.ok()) return e;
+    return appendBatchRows(*pool_, bs.get(), index, &out);
+  });
+  if (!s.ok()) return s;
+  if (!holder.empty()) {
+    return Status(StatusCode::kFailedPrecondition, "session store postgres (" + pool_->where() + "): vehicle '" +
+                                                       vehicle_id + "' is owned by server '" + holder +
+                                                       "' (its lease runs " + std::to_string(left_ms) + " ms more)");
+  }
+  if (out.empty()) {
+    return Status(StatusCode::kNotFound,
+                  "session store postgres (" + pool_->where() + "): no open session of '" + vehicle_id + "'");
+  }
+  return std::move(out.front());
+}
+
+std::optional<std::string> PostgresStore::notReadyReason() const {
+  if (lost_) return "lease lost: owner id '" + owner_id_ + "' was taken over by another process";
+  const std::int64_t age_ns = std::chrono::steady_clock::now().time_since_epoch().count() - renewed_mono_ns_.load();
+  if (age_ns > lease_ttl_ms_ * 1000000) {
+    return "lease of '" + owner_id_ + "' not renewed for " + std::to_string(age_ns / 1000000) +
+           " ms (TTL " + std::to_string(lease_ttl_ms_) + " ms): its sessions may be claimed by other servers";
+  }
+  return std::nullopt;
+}
+
 Result<std::vector<StoredSession>> PostgresStore::loadAll() {
   std::vector<StoredSession> out;
   // One snapshot for both tables: no batch of a session the first query missed.
@@ -569,7 +729,7 @@ Result<std::vector<StoredSession>> PostgresStore::loadAll() {
 
 Result<std::size_t> PostgresStore::pruneEndedBefore(std::int64_t cutoff_utc_ns) {
   std::size_t n = 0;
-  Status s = writeTransaction("prune", [&](PGconn* c) -> Status {
+  Status s = writeTransaction("prune", 0, [&](PGconn* c) -> Status {
     Params p;
     p.int64(cutoff_utc_ns);
     const PgResult r = p.exec(c, "DELETE FROM sessions WHERE ended_utc_ns IS NOT NULL AND ended_utc_ns < $1");

@@ -24,17 +24,26 @@
 // been applied: the client then retries the batch and the replay's
 // idempotency check (same seq, same digest) applies it once.
 //
-// Ownership: one server at a time writes to a database - the holder of its
-// lease (table leases: owner id, expiry on the database's clock, fencing
-// token). open() acquires it (waiting up to lease_wait_s for another owner's
-// to expire), a thread renews it every lease_ttl_s / 3, the destructor
-// releases it. Every acquisition increments the token, and every write
-// transaction first locks the lease row (FOR SHARE) and checks that it still
-// carries this store's token: a server that was paused or cut off past its
-// expiry and then taken over cannot write afterwards, however late its
-// statements arrive - the takeover's UPDATE waits for the write transactions
-// that hold the row, and those that come later find the new token and are
-// refused (FailedPrecondition, "lease lost"). Reads do not check the lease.
+// Ownership: several servers share one database, each owning its own open
+// sessions (a shard behind a hashing load balancer, deploy/nginx/rtfgo.conf).
+// Two levels, both fenced:
+// - the server's lease (table leases, one row per owner id: expiry on the
+//   database's clock, a token incremented at every acquisition). open()
+//   acquires it, a thread renews it every lease_ttl_s / 3, the destructor
+//   releases it. A server started again under its id takes the row over at
+//   once and so fences off the old process, if it still runs;
+// - each open session's owner (sessions.owner, sessions.owner_token): the
+//   server and lease token that created or last claimed it. A session whose
+//   owner's lease expired, was released or re-acquired (a restart) is free:
+//   claimOpenSession() makes it this server's under its row lock.
+// Every write transaction locks this server's lease row and the rows of the
+// sessions it writes (FOR SHARE) and checks that they still carry this
+// server's token: a server that
+// was paused or cut off past its lease and whose sessions were claimed
+// meanwhile cannot write to them afterwards, however late its statements
+// arrive - the claim's row lock waits for the write transactions holding the
+// row, and those that come later find the new owner and are refused
+// (FailedPrecondition, "owned by"). Reads do not check ownership.
 #pragma once
 
 #include <atomic>
@@ -43,6 +52,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -73,6 +83,9 @@ class PostgresStore final : public SessionStore {
   Result<StoredSession> loadSession(std::int64_t key) override;
   Result<std::size_t> pruneEndedBefore(std::int64_t cutoff_utc_ns) override;
   Counters counters() const override;
+  bool shared() const override { return true; }
+  Result<StoredSession> claimOpenSession(const std::string& vehicle_id) override;
+  std::optional<std::string> notReadyReason() const override;
 
   // "host=... port=... dbname=... user=..." (no password), for the logs.
   const std::string& where() const { return pool_->where(); }
@@ -80,8 +93,9 @@ class PostgresStore final : public SessionStore {
   const std::string& ownerId() const { return owner_id_; }
   // This store's fencing token (1 for the first owner, +1 at every takeover).
   std::int64_t leaseToken() const { return token_; }
-  // False once a write or a renewal found the lease taken over: every write
-  // is refused from then on (a new store must be opened to own it again).
+  // False once a write or a renewal found this server's lease taken over
+  // (another process under its owner id): every write is refused from then
+  // on (a new store must be opened to own sessions again).
   bool leaseHeld() const { return !lost_; }
 
  private:
@@ -90,6 +104,7 @@ class PostgresStore final : public SessionStore {
     const StoredBatch* batch;
     bool done = false;
     Status status;
+    Status refused;  // set by commitGroup: not Ok when its session is no longer this server's
   };
   PostgresStore(std::unique_ptr<PgPool> pool, const PostgresStoreOptions& options);
   Status migrate();
@@ -99,8 +114,12 @@ class PostgresStore final : public SessionStore {
   void renewLoop();
   // In a write transaction: locks the lease row, refuses when the token moved on.
   Status checkLease(pg_conn* c);
-  // transaction() with checkLease() first.
-  Status writeTransaction(const char* what, const std::function<Status(pg_conn*)>& body);
+  // In a write transaction: locks the rows of `keys` and returns those this
+  // server owns under its token (a session claimed by another is left out).
+  Result<std::vector<std::int64_t>> ownedKeys(pg_conn* c, const std::vector<std::int64_t>& keys);
+  // transaction() refused once the lease is lost; checkLease() first, then
+  // session `key` checked as owned (none when 0: a create or a prune).
+  Status writeTransaction(const char* what, std::int64_t key, const std::function<Status(pg_conn*)>& body);
   // BEGIN; body(conn); COMMIT on a pooled connection; ROLLBACK when body fails.
   Status transaction(const char* what, const std::function<Status(pg_conn*)>& body, bool repeatable_read = false);
   Status commitGroup(const std::vector<PendingAppend*>& group);
@@ -110,6 +129,7 @@ class PostgresStore final : public SessionStore {
   std::int64_t lease_ttl_ms_;
   std::atomic<std::int64_t> token_{0};
   std::atomic<bool> lost_{false};
+  std::atomic<std::int64_t> renewed_mono_ns_{0};  // steady clock of the last acquisition or renewal
   std::thread renewer_;
   std::mutex renew_mu_;
   std::condition_variable renew_cv_;

@@ -140,6 +140,15 @@ Outcome<std::shared_ptr<Slot>> Service::buildSlot(const SessionSpec& spec, std::
 
 Outcome<SessionInfo> Service::createSession(const SessionSpec& spec) {
   if (!ready_) return makeError(ErrorKind::kUnavailable, "server is shutting down");
+  if (store_ && store_->shared() && Service::validVehicleId(spec.vehicle_id)) {
+    // The vehicle's open session may be in the store, another server's
+    // before: it continues here, as after a restart of a single server.
+    ServiceError e;
+    if (claim(spec.vehicle_id, &e)) {
+      return makeError(ErrorKind::kConflict, "session '" + spec.vehicle_id + "' exists", "vehicle_id");
+    }
+    if (e.kind != ErrorKind::kNotFound) return e;
+  }
   EstimatorOptions options;
   const std::int64_t now_utc_ns = utcNowNs();
   Outcome<std::shared_ptr<Slot>> built = buildSlot(spec, now_utc_ns, &options);
@@ -201,9 +210,68 @@ Outcome<R> Service::runOn(const std::shared_ptr<Slot>& slot, std::function<Outco
   return fut.get();
 }
 
+std::optional<std::string> Service::notReadyReason() const {
+  if (!ready_) return std::string("shutting down");
+  if (store_) return store_->notReadyReason();
+  return std::nullopt;
+}
+
+std::shared_ptr<Slot> Service::claim(const std::string& vehicle_id, ServiceError* err) {
+  // One claim at a time, and none during a create's check-to-insert: a
+  // vehicle gets one slot however many of its requests arrive at once.
+  std::lock_guard<std::mutex> lock(create_mu_);
+  if (std::shared_ptr<Slot> s = sessions_.find(vehicle_id)) return s;  // claimed meanwhile
+  const std::int64_t start_mono_ns = monoNowNs();
+  Result<StoredSession> stored = store_->claimOpenSession(vehicle_id);
+  if (!stored.ok()) {
+    if (stored.status().code() == StatusCode::kNotFound) {
+      *err = makeError(ErrorKind::kNotFound, "no session '" + vehicle_id + "'", "vehicle_id");
+    } else {
+      // Owned by a live server (a routing change, or its lease not yet
+      // expired after a crash) or the store is down: retried by the client.
+      log(LogLevel::kInfo, "session_not_claimed", vehicle_id, {{"message", stored.status().message()}});
+      *err = makeError(ErrorKind::kUnavailable, stored.status().message());
+    }
+    return nullptr;
+  }
+  std::size_t batches = 0;
+  Outcome<std::shared_ptr<Slot>> rebuilt = replayStored(stored.value(), &batches);
+  if (!rebuilt.ok()) {
+    log(LogLevel::kError, "session_not_recovered", vehicle_id,
+        {{"store_key", stored->key}, {"message", rebuilt.error().message}});
+    *err = makeError(ErrorKind::kInternal, "session '" + vehicle_id + "' cannot be rebuilt from the store: " +
+                                               rebuilt.error().message);
+    return nullptr;
+  }
+  std::shared_ptr<Slot> slot = rebuilt.value();
+  slot->shard = pool_.assignShard();
+  Outcome<std::shared_ptr<Slot>> ins = sessions_.insert(vehicle_id, slot);
+  if (!ins.ok()) {
+    pool_.releaseShard(slot->shard);
+    *err = ins.error();
+    return nullptr;
+  }
+  metrics_.sessions_claimed.fetch_add(1);
+  log(LogLevel::kInfo, "session_claimed", vehicle_id,
+      {{"store_key", stored->key}, {"batches", batches}, {"seconds", nsToS(monoNowNs() - start_mono_ns)}});
+  return slot;
+}
+
+void Service::dropTakenOver(const std::shared_ptr<Slot>& slot) {
+  const std::string& id = slot->session->vehicleId();
+  if (sessions_.removeIf(id, slot)) {
+    pool_.releaseShard(slot->shard);
+    log(LogLevel::kWarn, "session_taken_over", id, {{"store_key", slot->store_key}});
+  }
+}
+
 std::shared_ptr<Slot> Service::lookup(const std::string& vehicle_id, bool create_if_allowed, ServiceError* err) {
   std::shared_ptr<Slot> slot = sessions_.find(vehicle_id);
   if (slot) return slot;
+  if (store_ && store_->shared()) {
+    slot = claim(vehicle_id, err);
+    if (slot || err->kind != ErrorKind::kNotFound) return slot;
+  }
   if (create_if_allowed && config_.create_on_first_data) {
     SessionSpec spec;
     spec.vehicle_id = vehicle_id;

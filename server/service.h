@@ -77,7 +77,10 @@ class Service {
   std::optional<ServiceError> validateBatch(const IngestBatch& batch) const;
   static bool validVehicleId(const std::string& id);
 
-  bool ready() const { return ready_.load(); }
+  bool ready() const { return !notReadyReason(); }
+  // Why /readyz answers 503: shutting down, or the store's ownership lease is
+  // lost or overdue (SessionStore::notReadyReason); none when ready.
+  std::optional<std::string> notReadyReason() const;
   std::string metricsText() const;
   Metrics& metrics() { return metrics_; }
   const ServerConfig& config() const { return config_; }
@@ -93,6 +96,13 @@ class Service {
  private:
   void ingestImpl(const std::string& vehicle_id, IngestBatch batch, IngestCallback done, bool allow_inline);
   std::shared_ptr<Slot> lookup(const std::string& vehicle_id, bool create_if_allowed, ServiceError* err);
+  // Shared store: the vehicle's open session claimed from the store and
+  // replayed into a new slot here; nullptr with *err (404: none open, 503: a
+  // live server owns it or the store failed).
+  std::shared_ptr<Slot> claim(const std::string& vehicle_id, ServiceError* err);
+  // On the slot's worker, after the store refused a write because another
+  // server claimed the session: it leaves this server (nothing is ended).
+  void dropTakenOver(const std::shared_ptr<Slot>& slot);
   // Runs fn(session) on the slot's worker and waits; 503 if the queue is full.
   template <class R>
   Outcome<R> runOn(const std::shared_ptr<Slot>& slot, std::function<Outcome<R>(Session&)> fn, bool force,

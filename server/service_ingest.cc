@@ -126,6 +126,7 @@ void Service::ingestImpl(const std::string& vehicle_id, IngestBatch batch, Inges
       const StoredBatch stored{shared_batch->seq, shared_batch->receive_utc_ns, encodeBatch(*shared_batch)};
       if (Status w = store_->appendBatch(slot->store_key, stored); !w.ok()) {
         log(LogLevel::kError, "store_write_failed", slot->session->vehicleId(), {{"message", w.message()}});
+        if (w.code() == StatusCode::kFailedPrecondition && store_->shared()) dropTakenOver(slot);
         metrics_.countError(ErrorKind::kUnavailable);
         metrics_.batches_rejected.fetch_add(1);
         *answered = true;

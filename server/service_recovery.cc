@@ -94,7 +94,11 @@ Status Service::recover() {
   Result<std::vector<StoredSession>> all = store_->loadAll();
   if (!all.ok()) return all.status();
   const std::vector<StoredSession>& rows = all.value();
-  const std::map<std::size_t, std::size_t> superseded = supersededOpenRows(rows);
+  // A shared store's open sessions are claimed one by one on their first
+  // request (claim()), by whichever server the vehicle is routed to.
+  const bool shared = store_->shared();
+  const std::map<std::size_t, std::size_t> superseded =
+      shared ? std::map<std::size_t, std::size_t>() : supersededOpenRows(rows);
   for (const auto& [older, newer] : superseded) {
     // Ended when the newer one was created: from then on the vehicle's data went there.
     const std::int64_t ended_utc_ns = rows[newer].created_utc_ns;
@@ -122,6 +126,7 @@ Status Service::recover() {
       ++ended;
       continue;
     }
+    if (shared) continue;
     Outcome<std::shared_ptr<Slot>> rebuilt = replayStored(stored, &batches);
     if (!rebuilt.ok()) {
       skip(rebuilt.error().message);

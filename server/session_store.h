@@ -63,6 +63,23 @@ class SessionStore {
   // Removes the sessions that ended before cutoff_utc_ns; returns how many.
   virtual Result<std::size_t> pruneEndedBefore(std::int64_t cutoff_utc_ns) = 0;
 
+  // Shared stores (several servers on one database: PostgresStore) give every
+  // open session one owning server: the one that created it or claimed it
+  // last. A server serves only the sessions it owns and claims the others on
+  // their first request (the service then replays them). False (SqliteStore):
+  // this server owns every session of the store and replays them all at start.
+  virtual bool shared() const { return false; }
+  // Shared stores: the vehicle's open session with its batches, made this
+  // server's - fenced, so the previous owner's writes to it are refused from
+  // then on. kNotFound: the vehicle has no open session; kFailedPrecondition:
+  // a live server owns it (the message names it). Not shared: kNotFound.
+  virtual Result<StoredSession> claimOpenSession(const std::string& vehicle_id) {
+    return Status(StatusCode::kNotFound, "no open session of '" + vehicle_id + "' to claim");
+  }
+  // Why this server must not serve now (its ownership lease lost or not
+  // renewed in time); none when it may.
+  virtual std::optional<std::string> notReadyReason() const { return std::nullopt; }
+
   // Totals since open (for the durability cost figures and /metrics).
   struct Counters {
     std::uint64_t batches_written = 0;

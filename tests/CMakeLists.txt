@@ -38,6 +38,9 @@ foreach(src ${RTFGO_TEST_SOURCES})
     target_link_libraries(${name} PRIVATE rtfgo::server)
     add_dependencies(${name} rtfgo-server)  # server_sigterm_test runs the executable
   endif()
+  if(name STREQUAL "server_cluster_test")
+    target_link_libraries(${name} PRIVATE rtfgo::load)  # the load tester's simulated workload
+  endif()
 endforeach()
 
 # Client tests (tests/client_*_test.cc) also link the client (client/), the

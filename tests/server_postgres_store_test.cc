@@ -4,9 +4,10 @@
 //  * the store contract, run on both backends (SQLite too, so the two agree):
 //    create / append / end / erase / load / prune, group commit;
 //  * migrations: re-open idempotent, a newer schema refused by name;
-//  * the lease: exclusive while renewed, taken over under the same owner id
-//    at once and under another after its release, the superseded store's
-//    writes refused by the fencing token;
+//  * ownership: servers share the database, each session owned by one; a
+//    session is claimed by another server once its owner's lease is gone
+//    (taken over under the same owner id, or released), the superseded
+//    store's writes refused by the fencing tokens;
 //  * the database stopped mid-run (fast shutdown and crash): appends fail
 //    with a Status, the service answers 503 with Retry-After, and after the
 //    restart the same store object writes again with nothing acknowledged lost.
@@ -105,17 +106,20 @@ TEST_P(StoreContract, AppendLoadEndPruneErase) {
     ASSERT_TRUE(st);
     Result<std::int64_t> a = st->createSession("car-a", R"({"x":1})", 100);
     Result<std::int64_t> b = st->createSession("car-b", R"({"x":2})", 200);
-    Result<std::int64_t> c = st->createSession("car-a", R"({"x":3})", 300);  // the same vehicle again
-    ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+    ASSERT_TRUE(a.ok() && b.ok());
     EXPECT_GT(a.value(), 0);
-    EXPECT_NE(a.value(), c.value());
     const std::uint64_t big = std::numeric_limits<std::uint64_t>::max();
     ASSERT_TRUE(st->appendBatch(a.value(), {1, 11, "one"}).ok());
     ASSERT_TRUE(st->appendBatch(b.value(), {1, 12, std::string("b\0b", 3)}).ok());
     ASSERT_TRUE(st->appendBatch(a.value(), {big, -13, "max"}).ok());
     ASSERT_TRUE(st->appendBatch(a.value(), {2, 14, "two"}).ok());  // arrival order, not seq order
-    ASSERT_TRUE(st->appendBatch(c.value(), {1, 15, std::string(100000, '\xff')}).ok());
     ASSERT_TRUE(st->markEnded(a.value(), 1000).ok());
+    // The same vehicle again once its session ended (a shared store refuses a
+    // second open one: tests of PostgresStore ownership below).
+    Result<std::int64_t> c = st->createSession("car-a", R"({"x":3})", 300);
+    ASSERT_TRUE(c.ok()) << c.status().toString();
+    EXPECT_NE(a.value(), c.value());
+    ASSERT_TRUE(st->appendBatch(c.value(), {1, 15, std::string(100000, '\xff')}).ok());
     ASSERT_TRUE(st->markEnded(b.value(), 5000).ok());
     EXPECT_EQ(st->counters().batches_written, 5u);
     EXPECT_EQ(st->counters().bytes_written, 3u + 3u + 3u + 3u + 100000u);
@@ -157,6 +161,12 @@ TEST_P(StoreContract, AppendLoadEndPruneErase) {
   ASSERT_TRUE(pruned.ok());
   EXPECT_EQ(pruned.value(), 1u);
   const std::int64_t a_key = a.key;
+  // A shared store's reopened server (a new lease token) writes an open
+  // session only once it has claimed it.
+  if (st->shared()) {
+    EXPECT_FALSE(st->eraseSession(all.value()[2].key).ok());
+    ASSERT_TRUE(st->claimOpenSession("car-a").ok());
+  }
   ASSERT_TRUE(st->eraseSession(all.value()[2].key).ok());
   all = st->loadAll();
   ASSERT_TRUE(all.ok());
@@ -270,7 +280,7 @@ TEST(PostgresStore, MigrationsAreIdempotentAndANewerSchemaIsRefused) {
 
 // Ownership in one process (the paused-server case with two rtfgo-server
 // processes: tests/server_postgres_lease_test.cc).
-TEST(PostgresStore, LeaseIsExclusiveAndATakeoverFencesTheOldOwner) {
+TEST(PostgresStore, SessionsAreOwnedPerServerAndAClaimFencesTheOldOwner) {
   REQUIRE_CLUSTER();
   const std::string db = freshDatabase();
   auto options = [&](const std::string& owner, double wait_s) {
@@ -287,43 +297,55 @@ TEST(PostgresStore, LeaseIsExclusiveAndATakeoverFencesTheOldOwner) {
   const std::int64_t key = a.value()->createSession("v", "{}", 1).value();
   ASSERT_TRUE(a.value()->appendBatch(key, {1, 0, "a1"}).ok());
 
-  // Another owner while a renews: refused, even after waiting past the TTL.
-  const auto t0 = std::chrono::steady_clock::now();
-  Result<std::unique_ptr<PostgresStore>> b = PostgresStore::open(options("b", 1.5));
-  ASSERT_FALSE(b.ok());
-  EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.5);
-  EXPECT_EQ(b.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_NE(b.status().message().find("lease held by 'a'"), std::string::npos) << b.status().message();
-  EXPECT_TRUE(a.value()->leaseHeld());
+  // Another server beside a: it opens, but a's session is a's - not created
+  // twice, not claimed while a renews, not written.
+  Result<std::unique_ptr<PostgresStore>> b = PostgresStore::open(options("b", 0.0));
+  ASSERT_TRUE(b.ok()) << b.status().toString();
+  EXPECT_TRUE(b.value()->shared());
+  const Result<std::int64_t> twice = b.value()->createSession("v", "{}", 2);
+  ASSERT_FALSE(twice.ok());
+  EXPECT_NE(twice.status().message().find("has an open session (owner 'a')"), std::string::npos)
+      << twice.status().message();
+  const Result<StoredSession> busy = b.value()->claimOpenSession("v");
+  ASSERT_FALSE(busy.ok());
+  EXPECT_EQ(busy.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(busy.status().message().find("owned by server 'a'"), std::string::npos) << busy.status().message();
+  EXPECT_FALSE(b.value()->appendBatch(key, {2, 0, "b?"}).ok());
+  EXPECT_EQ(b.value()->claimOpenSession("none").status().code(), StatusCode::kNotFound);
 
-  // The same id again (a restart of a whose old process still runs): taken
-  // over at once, the token incremented; the old store's writes are refused.
+  // The same id again (a restart of a whose old process still runs): the
+  // lease taken over at once, the token incremented; the old store's writes
+  // are refused. The new one claims the session (its owner's token is gone).
   Result<std::unique_ptr<PostgresStore>> a2 = PostgresStore::open(options("a", 0.0));
   ASSERT_TRUE(a2.ok()) << a2.status().toString();
-  EXPECT_EQ(a2.value()->leaseToken(), 2);
+  EXPECT_EQ(a2.value()->leaseToken(), 2);  // +1 at every acquisition of a's row
   const Status late = a.value()->appendBatch(key, {2, 0, "stale"});
   ASSERT_FALSE(late.ok());
   EXPECT_EQ(late.code(), StatusCode::kFailedPrecondition);
   EXPECT_NE(late.message().find("lease lost"), std::string::npos) << late.message();
   EXPECT_FALSE(a.value()->leaseHeld());
+  EXPECT_TRUE(a.value()->notReadyReason().has_value());
+  EXPECT_FALSE(a2.value()->notReadyReason().has_value());
   EXPECT_FALSE(a.value()->createSession("w", "{}", 2).ok());
   EXPECT_FALSE(a.value()->markEnded(key, 3).ok());
+  EXPECT_FALSE(a2.value()->appendBatch(key, {2, 0, "unclaimed"}).ok()) << "written before it was claimed";
+  Result<StoredSession> claimed = a2.value()->claimOpenSession("v");
+  ASSERT_TRUE(claimed.ok()) << claimed.status().toString();
+  EXPECT_EQ(claimed->key, key);
+  ASSERT_EQ(claimed->batches.size(), 1u);
   ASSERT_TRUE(a2.value()->appendBatch(key, {2, 0, "a2"}).ok());
   EXPECT_TRUE(a.value()->loadAll().ok()) << "reads do not need the lease";
 
-  // Released when its holder closes: another owner takes it over at once.
+  // Released when its holder closes: another server claims at once.
   a2.value().reset();
   a.value().reset();
-  Result<std::unique_ptr<PostgresStore>> b2 = PostgresStore::open(options("b", 0.0));
-  ASSERT_TRUE(b2.ok()) << b2.status().toString();
-  EXPECT_EQ(b2.value()->leaseToken(), 3);
-  Result<std::vector<StoredSession>> all = b2.value()->loadAll();
-  ASSERT_TRUE(all.ok());
-  ASSERT_EQ(all->size(), 1u);
-  ASSERT_EQ(all.value()[0].batches.size(), 2u);
-  EXPECT_EQ(all.value()[0].batches[0].payload, "a1");
-  EXPECT_EQ(all.value()[0].batches[1].payload, "a2");  // not the fenced "stale"
-  EXPECT_FALSE(all.value()[0].ended_utc_ns.has_value());
+  Result<StoredSession> moved = b.value()->claimOpenSession("v");
+  ASSERT_TRUE(moved.ok()) << moved.status().toString();
+  ASSERT_EQ(moved->batches.size(), 2u);
+  EXPECT_EQ(moved->batches[0].payload, "a1");
+  EXPECT_EQ(moved->batches[1].payload, "a2");  // not the fenced "stale" nor "unclaimed"
+  EXPECT_FALSE(moved->ended_utc_ns.has_value());
+  EXPECT_TRUE(b.value()->appendBatch(key, {3, 0, "b3"}).ok());
 }
 
 // The database goes away under a running store (fast shutdown, then a crash)

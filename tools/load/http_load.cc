@@ -160,7 +160,8 @@ Status createSessionsHttp(const LoadConfig& c, const Workload& w, const std::str
         io::estimatorOptionsToJson(w.streams[static_cast<std::size_t>(p.stream)].options), nullptr, false);
     body["late_tolerance_s"] = c.late_tolerance_s;
     body["idle_timeout_s"] = c.duration_s + 600.0;
-    httplib::Result r = cli->Post("/v1/sessions", body.dump(), "application/json");
+    // X-Rtfgo-Vehicle: routable through a load balancer that hashes on the vehicle.
+    httplib::Result r = cli->Post("/v1/sessions", {{"X-Rtfgo-Vehicle", p.id}}, body.dump(), "application/json");
     if (!r) {
       return Status(StatusCode::kIoError, "cannot reach http://" + host + ":" + std::to_string(port) + ": " +
                                               httplib::to_string(r.error()));
