@@ -106,7 +106,8 @@ up() {
   } > "$state/nginx/nginx.conf"
   local nginx_bin
   nginx_bin=$(command -v nginx || echo /usr/sbin/nginx)
-  "$nginx_bin" -p "$state/nginx" -c "$state/nginx/nginx.conf" -e "$state/logs/nginx.log" &
+  "$nginx_bin" -p "$state/nginx" -c "$state/nginx/nginx.conf" -e "$state/logs/nginx.log" \
+    >>"$state/logs/nginx.log" 2>&1 &
   echo "nginx $!" >> "$state/pids"
   wait_http "http://127.0.0.1:$port/healthz" 10 || die "nginx did not answer: $state/logs/nginx.log"
   echo "http://127.0.0.1:$port"

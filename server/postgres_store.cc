@@ -54,7 +54,7 @@ CREATE TABLE leases (
 -- Ownership per session (several servers on one database): the server and
 -- lease token that created or last claimed each open session. A lease row is
 -- now one server's, named by its owner id.
-ALTER TABLE sessions ADD COLUMN owner TEXT, ADD COLUMN owner_token BIGINT;
+ALTER TABLE sessions ADD COLUMN owner TEXT, ADD COLUMN owner_token BIGINT, ADD COLUMN wanted_by TEXT;
 CREATE INDEX sessions_open_by_vehicle ON sessions(vehicle_id) WHERE ended_utc_ns IS NULL;
 DELETE FROM leases WHERE name = 'sessions';
 )sql"},
@@ -657,14 +657,20 @@ Result<StoredSession> PostgresStore::claimOpenSession(const std::string& vehicle
     left_ms = int64At(r.get(), 0, 3);
     if (!mine && left_ms > 0) {
       holder = owner;
-      return Status::Ok();
+      // Asks the owner to hand it over (it is routed here now).
+      Params w;
+      w.int64(key);
+      w.text(owner_id_);
+      const PgResult u = w.exec(c, "UPDATE sessions SET wanted_by = $2 WHERE key = $1");
+      return check(*pool_, c, u, PGRES_COMMAND_OK, "claim session (want)");
     }
     if (!mine) {
       Params q;
       q.int64(key);
       q.text(owner_id_);
       q.int64(token_);
-      const PgResult u = q.exec(c, "UPDATE sessions SET owner = $2, owner_token = $3 WHERE key = $1");
+      const PgResult u =
+          q.exec(c, "UPDATE sessions SET owner = $2, owner_token = $3, wanted_by = NULL WHERE key = $1");
       if (Status e = check(*pool_, c, u, PGRES_COMMAND_OK, "claim session"); !e.ok()) return e;
     }
     std::map<std::int64_t, std::size_t> index;
@@ -689,6 +695,37 @@ Result<StoredSession> PostgresStore::claimOpenSession(const std::string& vehicle
                   "session store postgres (" + pool_->where() + "): no open session of '" + vehicle_id + "'");
   }
   return std::move(out.front());
+}
+
+Result<std::vector<std::int64_t>> PostgresStore::wantedElsewhere() {
+  std::vector<std::int64_t> keys;
+  Status s = transaction("wanted sessions", [&](PGconn* c) -> Status {
+    keys.clear();
+    Params p;
+    p.text(owner_id_);
+    p.int64(token_);
+    const PgResult r = p.exec(c,
+                              "SELECT key FROM sessions WHERE owner = $1 AND owner_token = $2 AND wanted_by IS NOT NULL "
+                              "AND wanted_by <> $1 AND ended_utc_ns IS NULL");
+    if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "wanted sessions"); !e.ok()) return e;
+    if (PQntuples(r.get()) > 0 && !int64Column(r.get(), 0)) {
+      return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): wanted: bad columns");
+    }
+    for (int i = 0; i < PQntuples(r.get()); ++i) keys.push_back(int64At(r.get(), i, 0));
+    return Status::Ok();
+  });
+  if (!s.ok()) return s;
+  return keys;
+}
+
+Status PostgresStore::releaseSession(std::int64_t key) {
+  return writeTransaction("release session", key, [&](PGconn* c) -> Status {
+    Params p;
+    p.int64(key);
+    const PgResult r =
+        p.exec(c, "UPDATE sessions SET owner = NULL, owner_token = NULL, wanted_by = NULL WHERE key = $1");
+    return check(*pool_, c, r, PGRES_COMMAND_OK, "release session");
+  });
 }
 
 std::optional<std::string> PostgresStore::notReadyReason() const {

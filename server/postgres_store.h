@@ -35,7 +35,11 @@
 // - each open session's owner (sessions.owner, sessions.owner_token): the
 //   server and lease token that created or last claimed it. A session whose
 //   owner's lease expired, was released or re-acquired (a restart) is free:
-//   claimOpenSession() makes it this server's under its row lock.
+//   claimOpenSession() makes it this server's under its row lock. A claim
+//   that finds the owner alive marks the session wanted (sessions.wanted_by):
+//   the vehicle is routed to the claimant now (a shard back after a crash),
+//   and the owner hands it over (wantedElsewhere, releaseSession) once its
+//   queued writes are done, so the claimant's retry takes it.
 // Every write transaction locks this server's lease row and the rows of the
 // sessions it writes (FOR SHARE) and checks that they still carry this
 // server's token: a server that
@@ -86,6 +90,8 @@ class PostgresStore final : public SessionStore {
   bool shared() const override { return true; }
   Result<StoredSession> claimOpenSession(const std::string& vehicle_id) override;
   std::optional<std::string> notReadyReason() const override;
+  Result<std::vector<std::int64_t>> wantedElsewhere() override;
+  Status releaseSession(std::int64_t key) override;
 
   // "host=... port=... dbname=... user=..." (no password), for the logs.
   const std::string& where() const { return pool_->where(); }

@@ -265,6 +265,31 @@ void Service::dropTakenOver(const std::shared_ptr<Slot>& slot) {
   }
 }
 
+void Service::handOverWanted() {
+  Result<std::vector<std::int64_t>> wanted = store_->wantedElsewhere();
+  if (!wanted.ok()) {
+    log(LogLevel::kWarn, "store_read_failed", "", {{"message", wanted.status().message()}});
+    return;
+  }
+  if (wanted->empty()) return;
+  for (const std::string& id : sessions_.ids()) {
+    std::shared_ptr<Slot> slot = sessions_.find(id);
+    if (!slot || std::find(wanted->begin(), wanted->end(), slot->store_key) == wanted->end()) continue;
+    pool_.submit(
+        slot->shard, slot.get(),
+        [this, slot, id] {
+          // Out of the map first: a request arriving now claims it again
+          // (after the release, or as still ours), never finds a stale slot.
+          if (!sessions_.removeIf(id, slot)) return;
+          pool_.releaseShard(slot->shard);
+          const Status s = store_->releaseSession(slot->store_key);
+          log(s.ok() ? LogLevel::kInfo : LogLevel::kWarn, "session_handed_over", id,
+              {{"store_key", slot->store_key}, {"message", s.ok() ? std::string() : s.message()}});
+        },
+        TaskCost::kCheap, /*force=*/true);
+  }
+}
+
 std::shared_ptr<Slot> Service::lookup(const std::string& vehicle_id, bool create_if_allowed, ServiceError* err) {
   std::shared_ptr<Slot> slot = sessions_.find(vehicle_id);
   if (slot) return slot;
@@ -401,7 +426,7 @@ void Service::closeSlot(const std::shared_ptr<Slot>& slot, const char* why) {
 }
 
 void Service::reaperLoop() {
-  std::int64_t last_prune_mono_ns = monoNowNs();
+  std::int64_t last_prune_mono_ns = monoNowNs(), last_handover_mono_ns = monoNowNs();
   std::unique_lock<std::mutex> lock(reaper_mu_);
   while (!stopping_) {
     reaper_cv_.wait_for(lock, std::chrono::milliseconds(250));
@@ -421,8 +446,16 @@ void Service::reaperLoop() {
           TaskCost::kExpensive, /*force=*/true);
       pool_.releaseShard(slot->shard);
     }
-    // Retention is in hours or days: a check every few seconds is plenty.
     const std::int64_t now_mono_ns = monoNowNs();
+    // A vehicle routed to another server now (a shard back after a crash)
+    // waits for this, retrying: once a second keeps that short.
+    if (store_ && store_->shared() && now_mono_ns - last_handover_mono_ns >= 1000000000LL) {
+      last_handover_mono_ns = now_mono_ns;
+      lock.unlock();
+      handOverWanted();
+      lock.lock();
+    }
+    // Retention is in hours or days: a check every few seconds is plenty.
     if (now_mono_ns - last_prune_mono_ns >= 5 * 1000000000LL) {
       last_prune_mono_ns = now_mono_ns;
       lock.unlock();

@@ -103,6 +103,9 @@ class Service {
   // On the slot's worker, after the store refused a write because another
   // server claimed the session: it leaves this server (nothing is ended).
   void dropTakenOver(const std::shared_ptr<Slot>& slot);
+  // Shared store: hands the sessions other servers asked for over to them
+  // (each on its worker, after its queued batches), from the reaper.
+  void handOverWanted();
   // Runs fn(session) on the slot's worker and waits; 503 if the queue is full.
   template <class R>
   Outcome<R> runOn(const std::shared_ptr<Slot>& slot, std::function<Outcome<R>(Session&)> fn, bool force,

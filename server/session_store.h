@@ -76,6 +76,13 @@ class SessionStore {
   virtual Result<StoredSession> claimOpenSession(const std::string& vehicle_id) {
     return Status(StatusCode::kNotFound, "no open session of '" + vehicle_id + "' to claim");
   }
+  // Shared stores: this server's open sessions that another server asked
+  // for (its claim found them owned here: the vehicle is now routed there),
+  // to be handed over with releaseSession. Not shared: none.
+  virtual Result<std::vector<std::int64_t>> wantedElsewhere() { return std::vector<std::int64_t>(); }
+  // Shared stores: gives up this server's ownership of an open session (the
+  // next claim by any server takes it at once). Not shared: nothing to do.
+  virtual Status releaseSession(std::int64_t /*key*/) { return Status::Ok(); }
   // Why this server must not serve now (its ownership lease lost or not
   // renewed in time); none when it may.
   virtual std::optional<std::string> notReadyReason() const { return std::nullopt; }

@@ -125,10 +125,11 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
   std::mutex mu;  // guards runs' timing fields read after the run; each run is one thread's
   const Clock::time_point start = Clock::now();
   const Clock::time_point give_up = start + std::chrono::seconds(stream_s + 40);
-  const int threads = std::min(vehicles, 12);
+  const int threads = std::min(vehicles, std::max(12, vehicles / 10));
   auto client = [&](int t) {
     httplib::Client http("127.0.0.1", nginx.port());
     http.set_keep_alive(true);
+    http.set_tcp_nodelay(true);  // else each request waits out a delayed ACK (header and body are two writes)
     http.set_read_timeout(10, 0);
     struct Due {
       Clock::time_point at;
@@ -221,6 +222,41 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
                     "cluster"),
             "0")
       << "a vehicle whose stored seqs are not exactly 1.." << batches;
+  // Per vehicle, against what its client saw: batches go in order, so the
+  // database holds 1..k without a hole, k the batches acknowledged (or one
+  // more: stored, its acknowledgement lost with the killed shard) - nothing
+  // acknowledged is missing, nothing is stored twice.
+  {
+    const std::string rows = pg.psql(
+        "SELECT string_agg(s.vehicle_id || ':' || n || ':' || lo || ':' || hi, ',') FROM sessions s JOIN "
+        "(SELECT session_key, count(*) AS n, min(seq) AS lo, max(seq) AS hi FROM batches GROUP BY session_key) b "
+        "ON b.session_key = s.key",
+        "cluster");
+    std::map<std::string, std::size_t> acked_of;
+    for (int v = 0; v < vehicles; ++v) {
+      const VehicleRun& r = runs[static_cast<std::size_t>(v)];
+      acked_of[w.vehicles[static_cast<std::size_t>(v)].id] =
+          static_cast<std::size_t>(std::count(r.acked.begin(), r.acked.end(), true));
+    }
+    std::size_t checked = 0;
+    std::size_t pos = 0;
+    while (pos < rows.size()) {
+      std::size_t end = rows.find(',', pos);
+      if (end == std::string::npos) end = rows.size();
+      const std::string row = rows.substr(pos, end - pos);
+      pos = end + 1;
+      char id[64] = {0};
+      unsigned long long n = 0, lo = 0, hi = 0;
+      ASSERT_EQ(std::sscanf(row.c_str(), "%63[^:]:%llu:%llu:%llu", id, &n, &lo, &hi), 4) << row;
+      ASSERT_EQ(acked_of.count(id), 1u) << row;
+      const std::size_t acked_here = acked_of[id];
+      EXPECT_EQ(lo, 1u) << row;
+      EXPECT_EQ(n, hi) << row << ": a hole or a batch stored twice";
+      EXPECT_TRUE(hi == acked_here || hi == acked_here + 1) << row << ": acknowledged " << acked_here;
+      ++checked;
+    }
+    EXPECT_EQ(checked, static_cast<std::size_t>(vehicles));
+  }
   // And the shard now serving each vehicle says so (through nginx).
   httplib::Client http("127.0.0.1", nginx.port());
   for (int v = 0; v < vehicles; v += std::max(1, vehicles / 10)) {

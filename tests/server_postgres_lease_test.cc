@@ -5,7 +5,8 @@
 //   answers 503 naming its owner. The owner paused (SIGSTOP) past its lease,
 //   the other claims the session from the database and continues it; when the
 //   paused one runs again its writes to that session are refused and none
-//   reaches the database.
+//   reaches the database. Asked for it again, it has the live owner hand it
+//   over and continues it (a vehicle routed back to a shard).
 // - A server whose lease was taken over by a new process under its owner id
 //   reports not ready (/readyz 503 with the reason) and refuses writes.
 // Missing PostgreSQL binaries skip these tests.
@@ -126,19 +127,32 @@ TEST(PostgresLease, ServersShareTheDatabaseAndAPausedOwnersSessionIsClaimedAndFe
   EXPECT_EQ(r->status, 503) << r->body;
   EXPECT_EQ(r->get_header_value("Retry-After"), "1");
   EXPECT_NE(r->body.find("owned by another server"), std::string::npos) << r->body;
-  // a dropped it: asked again, it names b as the owner.
+  // a dropped it: asked again, it names b as the owner and asks b for it
+  // (v1 is routed to a now, as to a shard back after a crash); b hands it
+  // over within about a second and a's retry claims it, with b's batch.
   r = imu(a.port(), "v1", 5);
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 503) << r->body;
   EXPECT_NE(r->body.find("owned by server 'b'"), std::string::npos) << r->body;
-  r = imu(b.port(), "v1", 5);
-  ASSERT_TRUE(r);
-  EXPECT_EQ(r->status, 200) << r->body;
+  const auto asked = std::chrono::steady_clock::now();
+  bool back = false;
+  while (!back && std::chrono::steady_clock::now() - asked < std::chrono::seconds(10)) {
+    r = imu(a.port(), "v1", 5);
+    back = r && r->status == 200;
+    if (!back) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(back) << (r ? r->body : std::string("no answer"));
+  std::printf("handover of a live owner's session on request: %.2f s\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count());
   EXPECT_EQ(pg.psql("SELECT string_agg(seq::text, ',' ORDER BY id) FROM batches b JOIN sessions s "
                     "ON s.key = b.session_key WHERE s.vehicle_id = 'v1'",
                     "lease"),
             "1,2,3,4,5");
-  EXPECT_EQ(pg.psql("SELECT owner FROM sessions WHERE vehicle_id = 'v1'", "lease"), "b");
+  EXPECT_EQ(pg.psql("SELECT owner FROM sessions WHERE vehicle_id = 'v1'", "lease"), "a");
+  // b, asked for v2 (still its own), is unaffected.
+  r = imu(b.port(), "v2", 1);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
   (void)std::system(("rm -rf '" + dir + "'").c_str());
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 40.0);
 }
