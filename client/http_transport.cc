@@ -152,7 +152,6 @@ class HttpTransport final : public Transport {
     return retries_;
   }
 
-
   Status createSession(const std::string& vehicle_id, const std::string& body_json) override {
     Result<Reply> r = expectOk(request("POST", "/v1/sessions", body_json, vehicle_id));
     return r.ok() ? Status::Ok() : r.status();

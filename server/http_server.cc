@@ -274,10 +274,10 @@ void HttpServer::routes() {
     // must name the vehicle of the body, else the session lands on a server
     // its later requests (routed by the path) do not reach.
     if (req.has_header(kVehicleHeader) && req.get_header_value(kVehicleHeader) != spec->vehicle_id) {
-      return fail(svc, res,
-                  makeError(ErrorKind::kInvalidValue,
-                            std::string(kVehicleHeader) + " names another vehicle than the body's vehicle_id",
-                            "vehicle_id"));
+      return fail(
+          svc, res,
+          makeError(ErrorKind::kInvalidValue,
+                    std::string(kVehicleHeader) + " names another vehicle than the body's vehicle_id", "vehicle_id"));
     }
     Outcome<SessionInfo> s = svc->createSession(spec.value());
     if (!s.ok()) return fail(svc, res, s.error());

@@ -3,11 +3,11 @@
 #include <libpq-fe.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <algorithm>
 #include <deque>
 #include <iterator>
 #include <map>
@@ -385,6 +385,7 @@ Result<std::vector<std::int64_t>> PostgresStore::ownedKeys(PGconn* c, const std:
     return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): session owner: bad columns");
   }
   std::vector<std::int64_t> owned;
+  owned.reserve(static_cast<std::size_t>(PQntuples(r.get())));
   for (int i = 0; i < PQntuples(r.get()); ++i) owned.push_back(int64At(r.get(), i, 0));
   return owned;
 }
@@ -394,13 +395,13 @@ namespace {
 Status notOwned(const PgPool& pool, std::int64_t key, const std::string& owner_id) {
   return Status(StatusCode::kFailedPrecondition, "session store postgres (" + pool.where() + "): session " +
                                                      std::to_string(key) + " is owned by another server than '" +
-                                                     owner_id + "' since its takeover; this server no longer writes it");
+                                                     owner_id +
+                                                     "' since its takeover; this server no longer writes it");
 }
 
 }  // namespace
 
-Status PostgresStore::writeTransaction(const char* what, std::int64_t key,
-                                       const std::function<Status(PGconn*)>& body) {
+Status PostgresStore::writeTransaction(const char* what, std::int64_t key, const std::function<Status(PGconn*)>& body) {
   if (lost_) {
     return Status(StatusCode::kFailedPrecondition,
                   "session store postgres (" + pool_->where() + "): lease lost: '" + owner_id_ + "' no longer writes");
@@ -427,7 +428,8 @@ Result<std::int64_t> PostgresStore::createSession(const std::string& vehicle_id,
     v.text(vehicle_id);
     const PgResult l = v.exec(c, "SELECT pg_advisory_xact_lock(hashtextextended($1, 16))");
     if (Status e = check(*pool_, c, l, PGRES_TUPLES_OK, "create session lock"); !e.ok()) return e;
-    const PgResult o = v.exec(c, "SELECT COALESCE(owner, '') FROM sessions WHERE vehicle_id = $1 AND ended_utc_ns IS NULL");
+    const PgResult o =
+        v.exec(c, "SELECT COALESCE(owner, '') FROM sessions WHERE vehicle_id = $1 AND ended_utc_ns IS NULL");
     if (Status e = check(*pool_, c, o, PGRES_TUPLES_OK, "create session check"); !e.ok()) return e;
     if (PQntuples(o.get()) > 0) {
       return Status(StatusCode::kFailedPrecondition, "session store postgres (" + pool_->where() + "): vehicle '" +
@@ -495,6 +497,7 @@ Status PostgresStore::commitGroup(const std::vector<PendingAppend*>& group) {
   Status s = transaction("append batch", [&](PGconn* c) -> Status {
     if (Status e = checkLease(c); !e.ok()) return e;
     std::vector<std::int64_t> keys;
+    keys.reserve(group.size());
     for (const PendingAppend* a : group) keys.push_back(a->key);
     Result<std::vector<std::int64_t>> owned = ownedKeys(c, keys);
     if (!owned.ok()) return owned.status();
@@ -639,13 +642,13 @@ Result<StoredSession> PostgresStore::claimOpenSession(const std::string& vehicle
     // The newest open row (an older one is superseded, as in recovery); FOR
     // UPDATE waits for the write transactions of its owner holding the row, so
     // the batches read below include every one they committed.
-    const PgResult r = p.exec(
-        c,
-        "SELECT s.key, COALESCE(s.owner, ''), COALESCE(s.owner_token, 0), "
-        "CASE WHEN s.owner IS NOT NULL AND l.token = s.owner_token AND l.expires_at > clock_timestamp() "
-        "THEN ceil(extract(epoch FROM l.expires_at - clock_timestamp()) * 1000)::BIGINT ELSE 0::BIGINT END "
-        "FROM sessions s LEFT JOIN leases l ON l.name = s.owner "
-        "WHERE s.vehicle_id = $1 AND s.ended_utc_ns IS NULL ORDER BY s.key DESC LIMIT 1 FOR UPDATE OF s");
+    const PgResult r =
+        p.exec(c,
+               "SELECT s.key, COALESCE(s.owner, ''), COALESCE(s.owner_token, 0), "
+               "CASE WHEN s.owner IS NOT NULL AND l.token = s.owner_token AND l.expires_at > clock_timestamp() "
+               "THEN ceil(extract(epoch FROM l.expires_at - clock_timestamp()) * 1000)::BIGINT ELSE 0::BIGINT END "
+               "FROM sessions s LEFT JOIN leases l ON l.name = s.owner "
+               "WHERE s.vehicle_id = $1 AND s.ended_utc_ns IS NULL ORDER BY s.key DESC LIMIT 1 FOR UPDATE OF s");
     if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "claim session"); !e.ok()) return e;
     if (PQntuples(r.get()) == 0) return Status::Ok();
     if (PQnfields(r.get()) != 4 || !int64Column(r.get(), 0) || !int64Column(r.get(), 2) || !int64Column(r.get(), 3)) {
@@ -669,8 +672,7 @@ Result<StoredSession> PostgresStore::claimOpenSession(const std::string& vehicle
       q.int64(key);
       q.text(owner_id_);
       q.int64(token_);
-      const PgResult u =
-          q.exec(c, "UPDATE sessions SET owner = $2, owner_token = $3, wanted_by = NULL WHERE key = $1");
+      const PgResult u = q.exec(c, "UPDATE sessions SET owner = $2, owner_token = $3, wanted_by = NULL WHERE key = $1");
       if (Status e = check(*pool_, c, u, PGRES_COMMAND_OK, "claim session"); !e.ok()) return e;
     }
     std::map<std::int64_t, std::size_t> index;
@@ -704,9 +706,10 @@ Result<std::vector<std::int64_t>> PostgresStore::wantedElsewhere() {
     Params p;
     p.text(owner_id_);
     p.int64(token_);
-    const PgResult r = p.exec(c,
-                              "SELECT key FROM sessions WHERE owner = $1 AND owner_token = $2 AND wanted_by IS NOT NULL "
-                              "AND wanted_by <> $1 AND ended_utc_ns IS NULL");
+    const PgResult r =
+        p.exec(c,
+               "SELECT key FROM sessions WHERE owner = $1 AND owner_token = $2 AND wanted_by IS NOT NULL "
+               "AND wanted_by <> $1 AND ended_utc_ns IS NULL");
     if (Status e = check(*pool_, c, r, PGRES_TUPLES_OK, "wanted sessions"); !e.ok()) return e;
     if (PQntuples(r.get()) > 0 && !int64Column(r.get(), 0)) {
       return Status(StatusCode::kIoError, "session store postgres (" + pool_->where() + "): wanted: bad columns");
@@ -732,8 +735,8 @@ std::optional<std::string> PostgresStore::notReadyReason() const {
   if (lost_) return "lease lost: owner id '" + owner_id_ + "' was taken over by another process";
   const std::int64_t age_ns = std::chrono::steady_clock::now().time_since_epoch().count() - renewed_mono_ns_.load();
   if (age_ns > lease_ttl_ms_ * 1000000) {
-    return "lease of '" + owner_id_ + "' not renewed for " + std::to_string(age_ns / 1000000) +
-           " ms (TTL " + std::to_string(lease_ttl_ms_) + " ms): its sessions may be claimed by other servers";
+    return "lease of '" + owner_id_ + "' not renewed for " + std::to_string(age_ns / 1000000) + " ms (TTL " +
+           std::to_string(lease_ttl_ms_) + " ms): its sessions may be claimed by other servers";
   }
   return std::nullopt;
 }

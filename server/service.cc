@@ -239,8 +239,8 @@ std::shared_ptr<Slot> Service::claim(const std::string& vehicle_id, ServiceError
   if (!rebuilt.ok()) {
     log(LogLevel::kError, "session_not_recovered", vehicle_id,
         {{"store_key", stored->key}, {"message", rebuilt.error().message}});
-    *err = makeError(ErrorKind::kInternal, "session '" + vehicle_id + "' cannot be rebuilt from the store: " +
-                                               rebuilt.error().message);
+    *err = makeError(ErrorKind::kInternal,
+                     "session '" + vehicle_id + "' cannot be rebuilt from the store: " + rebuilt.error().message);
     return nullptr;
   }
   std::shared_ptr<Slot> slot = rebuilt.value();

@@ -53,10 +53,10 @@ double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 
 // Per vehicle, as the clients saw it.
 struct VehicleRun {
-  std::size_t next = 0;                 // next batch to send (0-based); batches go in order
+  std::size_t next = 0;  // next batch to send (0-based); batches go in order
   std::vector<bool> acked;
   Clock::time_point first_ack_after_kill{};
-  double longest_gap_s = 0.0;           // between consecutive acknowledgements
+  double longest_gap_s = 0.0;  // between consecutive acknowledgements
   Clock::time_point last_ack{};
   std::size_t retries = 0;
 };
@@ -149,9 +149,8 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
       w.batch(static_cast<std::size_t>(d.v), run.next, &b.imu, &b.gnss);
       b.seq = run.next + 1;
       const std::string body = server::json_codec::batchJson(b, server::json_codec::BatchShape::kMixed);
-      httplib::Result res =
-          http.Post("/v1/sessions/" + w.vehicles[static_cast<std::size_t>(d.v)].id + "/measurements", body,
-                    "application/json");
+      httplib::Result res = http.Post("/v1/sessions/" + w.vehicles[static_cast<std::size_t>(d.v)].id + "/measurements",
+                                      body, "application/json");
       const Clock::time_point now = Clock::now();
       if (!res || res->status != 200) {
         ++run.retries;
@@ -160,16 +159,19 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
       }
       std::lock_guard<std::mutex> lock(mu);
       run.acked[run.next] = true;
-      if (run.last_ack != Clock::time_point{}) run.longest_gap_s = std::max(run.longest_gap_s, seconds(run.last_ack, now));
+      if (run.last_ack != Clock::time_point{})
+        run.longest_gap_s = std::max(run.longest_gap_s, seconds(run.last_ack, now));
       run.last_ack = now;
       if (killed && run.first_ack_after_kill == Clock::time_point{}) run.first_ack_after_kill = now;
       if (++run.next < batches) {
-        const Clock::time_point next = start + std::chrono::nanoseconds(w.dueNs(static_cast<std::size_t>(d.v), run.next));
+        const Clock::time_point next =
+            start + std::chrono::nanoseconds(w.dueNs(static_cast<std::size_t>(d.v), run.next));
         due.push({std::max(next, now), d.v});
       }
     }
   };
   std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t) pool.emplace_back(client, t);
   std::this_thread::sleep_until(start + std::chrono::milliseconds(static_cast<int>(kill_at_s * 1000)));
   {
@@ -216,11 +218,12 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
                     "cluster"),
             "0")
       << "a batch stored twice";
-  EXPECT_EQ(pg.psql("SELECT count(*) FROM (SELECT s.key FROM sessions s LEFT JOIN batches b ON b.session_key = s.key "
-                    "GROUP BY s.key HAVING count(b.seq) <> " + std::to_string(batches) +
-                        " OR min(b.seq) <> 1 OR max(b.seq) <> " + std::to_string(batches) + ") bad",
-                    "cluster"),
-            "0")
+  EXPECT_EQ(
+      pg.psql("SELECT count(*) FROM (SELECT s.key FROM sessions s LEFT JOIN batches b ON b.session_key = s.key "
+              "GROUP BY s.key HAVING count(b.seq) <> " +
+                  std::to_string(batches) + " OR min(b.seq) <> 1 OR max(b.seq) <> " + std::to_string(batches) + ") bad",
+              "cluster"),
+      "0")
       << "a vehicle whose stored seqs are not exactly 1.." << batches;
   // Per vehicle, against what its client saw: batches go in order, so the
   // database holds 1..k without a hole, k the batches acknowledged (or one

@@ -33,7 +33,7 @@ namespace {
 using test::ServerProcess;
 
 std::vector<std::string> flags(const std::string& store, const std::string& owner) {
-  return {"--log-level", "warn", "--workers",     "1",   "--data-dir",     "none",
+  return {"--log-level", "warn", "--workers",     "1",   "--data-dir",      "none",
           "--store",     store,  "--store-owner", owner, "--store-lease-s", "1"};
 }
 

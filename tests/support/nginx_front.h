@@ -99,6 +99,7 @@ class NginxFront {
     const std::string conf_path = dir_ + "/nginx.conf", err_path = dir_ + "/error.log";
     std::vector<std::string> argv = {bin_, "-p", dir_, "-c", conf_path, "-e", err_path};
     std::vector<char*> args;
+    args.reserve(argv.size() + 1);
     for (std::string& a : argv) args.push_back(a.data());
     args.push_back(nullptr);
     const pid_t parent = ::getpid();
