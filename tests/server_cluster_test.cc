@@ -6,7 +6,8 @@
 // is killed with SIGKILL mid-stream. Checked: every vehicle continues (its
 // sessions claimed from the database by the shard nginx moves it to), every
 // batch is acknowledged, and the database holds each vehicle's batches 1..N
-// exactly once. The takeover time (kill -> a killed shard's vehicle's first
+// exactly once. The killed shard is then restarted under its owner id and
+// gets vehicles back (handed over by the shards that held them). The takeover time (kill -> a killed shard's vehicle's first
 // acknowledgement after it) is reported, not asserted tightly. Bounded: the
 // stream lasts RTFGO_CLUSTER_SECONDS (default 16 s) and the test gives up 40 s
 // after it. Missing PostgreSQL or nginx binaries skip it.
@@ -76,11 +77,12 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
   const std::string log = tmpl + "/servers.log";
   std::vector<std::unique_ptr<test::ServerProcess>> shard;
   std::vector<int> ports;
+  auto shard_flags = [&](int i) {
+    return std::vector<std::string>{"--log-level",   "warn", "--workers", "2", "--data-dir", "none", "--store",
+                                    pg.uri("cluster"), "--store-owner", "s" + std::to_string(i), "--store-lease-s", "2"};
+  };
   for (int i = 0; i < shards; ++i) {
-    shard.push_back(std::make_unique<test::ServerProcess>(
-        std::vector<std::string>{"--log-level", "warn", "--workers", "2", "--data-dir", "none", "--store",
-                                 pg.uri("cluster"), "--store-owner", "s" + std::to_string(i), "--store-lease-s", "2"},
-        0, log));
+    shard.push_back(std::make_unique<test::ServerProcess>(shard_flags(i), 0, log));
     ASSERT_GT(shard.back()->port(), 0) << "shard " << i << " did not start";
     ports.push_back(shard.back()->port());
   }
@@ -180,6 +182,13 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
     killed = true;
   }
   shard[1]->stop(SIGKILL);
+  // Restarted (as by systemd) on its port under its owner id 3 s later,
+  // once the others have taken its vehicles over: nginx sends them back when
+  // its fail_timeout (5 s) has passed, and the shards holding them hand
+  // them over.
+  std::this_thread::sleep_until(start + std::chrono::milliseconds(static_cast<int>(kill_at_s * 1000) + 3000));
+  shard[1] = std::make_unique<test::ServerProcess>(shard_flags(1), ports[1], log);
+  EXPECT_GT(shard[1]->port(), 0) << "shard s1 did not restart on its port";
   for (std::thread& t : pool) t.join();
   const double wall_s = seconds(start, Clock::now());
 
@@ -209,7 +218,11 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
   RecordProperty("takeover_max_s", std::to_string(max_s));
   RecordProperty("takeover_median_s", std::to_string(median_s));
   EXPECT_LT(max_s, 30.0) << "takeover far beyond the 2 s lease";
-  EXPECT_EQ(pg.psql("SELECT count(*) FROM sessions WHERE owner = 's1'", "cluster"), "0");
+  // Back on the restarted s1: vehicles handed over to it by the others.
+  const std::string back_on_s1 = pg.psql("SELECT count(*) FROM sessions WHERE owner = 's1'", "cluster");
+  std::printf("after s1's restart: %s sessions owned by s1 again (of %s before the kill)\n", back_on_s1.c_str(),
+              on_s1.c_str());
+  EXPECT_GT(std::atoi(back_on_s1.c_str()), 0) << "no vehicle came back to the restarted shard";
 
   // The database: one session per vehicle, holding its batches 1..N once each.
   EXPECT_EQ(pg.psql("SELECT count(*) FROM sessions", "cluster"), std::to_string(vehicles));
@@ -263,7 +276,12 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
   // And the shard now serving each vehicle says so (through nginx).
   httplib::Client http("127.0.0.1", nginx.port());
   for (int v = 0; v < vehicles; v += std::max(1, vehicles / 10)) {
+    // 503 while a handover to the restarted shard is under way: retried.
     httplib::Result r = http.Get("/v1/sessions/" + w.vehicles[static_cast<std::size_t>(v)].id);
+    for (int i = 0; i < 50 && r && r->status == 503; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      r = http.Get("/v1/sessions/" + w.vehicles[static_cast<std::size_t>(v)].id);
+    }
     ASSERT_TRUE(r);
     EXPECT_EQ(r->status, 200) << r->body;
     EXPECT_NE(r->body.find("\"last_seq\":" + std::to_string(batches)), std::string::npos) << r->body;
