@@ -2,15 +2,17 @@
 // PostgreSQL (tests/support/pg_cluster.h), three rtfgo-server processes on it
 // (one owner id each) and nginx in front with the shipped
 // deploy/nginx/rtfgo.conf (tests/support/nginx_front.h). Simulated vehicles
-// (the load tester's workload) stream through nginx in real time; one shard
-// is killed with SIGKILL mid-stream. Checked: every vehicle continues (its
-// sessions claimed from the database by the shard nginx moves it to), every
-// batch is acknowledged, and the database holds each vehicle's batches 1..N
-// exactly once. The killed shard is then restarted under its owner id and
-// gets vehicles back (handed over by the shards that held them). The takeover time (kill -> a killed shard's vehicle's first
-// acknowledgement after it) is reported, not asserted tightly. Bounded: the
-// stream lasts RTFGO_CLUSTER_SECONDS (default 16 s) and the test gives up 40 s
-// after it. Missing PostgreSQL or nginx binaries skip it.
+// (the load tester's workload, RTFGO_CLUSTER_VEHICLES, default 60) stream
+// through nginx in real time; one shard is killed with SIGKILL mid-stream.
+// Checked: every vehicle continues (its session claimed from the database by
+// the shard nginx moves it to), every batch is acknowledged, and the
+// database holds each vehicle's batches 1..k once each, k the batches its
+// client saw acknowledged (or one more). The killed shard is then restarted
+// under its owner id and gets vehicles back (handed over by the shards that
+// held them). The takeover time (kill -> a killed shard's vehicle's first
+// acknowledgement elsewhere) is reported, not asserted tightly. Bounded: the
+// stream lasts RTFGO_CLUSTER_SECONDS (default 16 s) and the clients give up
+// 40 s after it. Missing PostgreSQL or nginx binaries skip it.
 #include <Eigen/Core>
 // clang-format off
 #include <httplib.h>
