@@ -80,8 +80,12 @@ TEST(Cluster, AShardKilledMidStreamLosesNothingAndItsVehiclesContinueElsewhere) 
   std::vector<std::unique_ptr<test::ServerProcess>> shard;
   std::vector<int> ports;
   auto shard_flags = [&](int i) {
-    return std::vector<std::string>{"--log-level",   "warn", "--workers", "2", "--data-dir", "none", "--store",
-                                    pg.uri("cluster"), "--store-owner", "s" + std::to_string(i), "--store-lease-s", "2"};
+    return std::vector<std::string>{"--log-level",     "warn",
+                                    "--workers",       "2",
+                                    "--data-dir",      "none",
+                                    "--store",         pg.uri("cluster"),
+                                    "--store-owner",   "s" + std::to_string(i),
+                                    "--store-lease-s", "2"};
   };
   for (int i = 0; i < shards; ++i) {
     shard.push_back(std::make_unique<test::ServerProcess>(shard_flags(i), 0, log));
