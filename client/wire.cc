@@ -37,7 +37,22 @@ Eigen::Vector3d vec3(const json& j, const char* key) {
   for (int i = 0; i < 3; ++i) v[i] = (*it)[static_cast<std::size_t>(i)].is_number() ? (*it)[static_cast<std::size_t>(i)].get<double>() : 0.0;
   return v;
 }
-// Standard deviations -> diagonal covariance (the server sends the diagonal only).
+// A 3x3 array of numbers -> *m; anything else leaves *m.
+void mat3(const json& j, const char* key, Eigen::Matrix3d* m) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_array() || it->size() != 3) return;
+  Eigen::Matrix3d out;
+  for (std::size_t r = 0; r < 3; ++r) {
+    const json& row = (*it)[r];
+    if (!row.is_array() || row.size() != 3) return;
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (!row[c].is_number()) return;
+      out(static_cast<int>(r), static_cast<int>(c)) = row[c].get<double>();
+    }
+  }
+  *m = out;
+}
+// Standard deviations -> diagonal covariance (older servers send the diagonal only).
 Eigen::Matrix3d covFromSd(const Eigen::Vector3d& sd) { return sd.cwiseProduct(sd).asDiagonal(); }
 
 Result<Estimate> estimateFrom(const json& j) {
@@ -70,6 +85,11 @@ Result<Estimate> estimateFrom(const json& j) {
   e.cov_p_m2 = covFromSd(vec3(j, "sd_p_enu_m"));
   e.cov_v_m2ps2 = covFromSd(vec3(j, "sd_v_enu_mps"));
   e.cov_theta_rad2 = covFromSd(vec3(j, "sd_theta_rad"));
+  // The full covariances when the server sends them (the sigmas alone otherwise).
+  mat3(j, "cov_p_enu_m2", &e.cov_p_m2);
+  mat3(j, "cov_v_enu_m2ps2", &e.cov_v_m2ps2);
+  mat3(j, "cov_theta_rad2", &e.cov_theta_rad2);
+  e.gnss_quality = static_cast<int>(integer(j, "gnss_quality"));
   // integrity is null without a state: then the defaults (nominal, 0 m) stay, as
   // over DDS. A null protection level inside the object is an infinite one.
   if (const auto g = j.find("integrity"); g != j.end() && g->is_object()) {

@@ -70,6 +70,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
       return m;
     }
     receiver_cov_w_m2 = m.cov_w_m2;
+    last_fix_quality = m.quality;
     fixes_since_start = 1;
     last_accepted_fix_t_ns = fix.t_ns;
     newest_node_fused = true;
@@ -171,6 +172,7 @@ GnssMeasurement Estimator::Impl::applyFix(const GnssFix& fix, std::vector<Update
   summary.status = accept ? EstimateStatus::kFused : EstimateStatus::kPropagating;
   if (accept) {
     receiver_cov_w_m2 = m.cov_w_m2;
+    last_fix_quality = m.quality;
     ++fixes_since_start;
     last_accepted_fix_t_ns = fix.t_ns;
     ++counters.gnss_accepted;
@@ -282,6 +284,7 @@ void Estimator::Impl::restartWindow(const NavState& x, const NavState& x_pred, M
   if (m) {
     last_accepted_fix_t_ns = x.t_ns;
     receiver_cov_w_m2 = m->cov_w_m2;
+    last_fix_quality = m->quality;
   }
   newest_node_fused = m.has_value();
   ++counters.gnss_accepted;

@@ -52,6 +52,8 @@ struct Estimator::Impl {
   // The newest accepted fix's covariance as weighted (m²): the receiver error that
   // persists from fix to fix, added to the output covariance (output_consider_gnss_error).
   std::optional<Eigen::Matrix3d> receiver_cov_w_m2;
+  int last_fix_quality = 0;  // RTKLIB Q of the newest accepted fix (the class propagated outputs keep)
+  int released_quality_smoothed = 0, released_quality_final = 0;  // of the last fused node released
   // Times of the fixes that disagreed with the state (chi^2 gate on the configured
   // covariance): an estimate at t is degraded when one lies in [t - hold, t]. Kept
   // across resets (the receiver disagreed, whatever the state did next); bounded.

@@ -80,21 +80,27 @@ Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, Esti
                                    : nsToSeconds(x.t_ns - last_accepted_fix_t_ns);
   e.latency.fixes_rejected = static_cast<int>(counters.gnss_gated);
   e.latency.state_cost = newest_state_cost;  // current: the state it propagates from
+  e.gnss_quality = last_fix_quality;
   return e;
 }
 
 void Estimator::Impl::collectOutputs(TimeNs unbridged_after_ns) {
-  auto release = [&](std::vector<NodeOutput> nodes, EstimateKind kind, std::vector<Estimate>* out) {
+  // Nodes leave in time order, so a node without a fix takes the class of the last
+  // fused node released before it.
+  auto release = [&](std::vector<NodeOutput> nodes, EstimateKind kind, std::vector<Estimate>* out,
+                     int* quality) {
     for (const NodeOutput& n : nodes) {
       Estimate e = toEstimate(n.x, n.P, releasedStatus(n, unbridged_after_ns, options.max_propagation_s), kind);
+      if (n.has_fix) *quality = n.fix_quality;
+      e.gnss_quality = *quality;
       e.state_id = n.id;
       e.latency.refined_epochs = n.refined_epochs;
       e.latency.state_cost = n.state_cost;
       out->push_back(e);
     }
   };
-  release(smoother->takeSmoothed(), EstimateKind::kSmoothed, &smoothed_out);
-  release(smoother->takeFinal(), EstimateKind::kFinal, &finals);
+  release(smoother->takeSmoothed(), EstimateKind::kSmoothed, &smoothed_out, &released_quality_smoothed);
+  release(smoother->takeFinal(), EstimateKind::kFinal, &finals, &released_quality_final);
 }
 
 // Ends the window (reset, re-anchor, end of stream): every node is released.

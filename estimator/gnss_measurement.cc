@@ -24,6 +24,7 @@ GnssMeasurement gnssMeasurement(const GnssFix& fix, const LocalFrame& frame, con
   const Eigen::Matrix3d R = frame.R_w_enuAt(fix.lat_deg, fix.lon_deg);
   m.cov_w_m2 = fixCovariance(fix, frame, options, noise_scale);
   m.noise_scale = noise_scale;
+  m.quality = fix.quality;
   if (fix.has_velocity) {
     m.has_velocity = true;
     m.z_v_w = R * fix.v_enu_mps;

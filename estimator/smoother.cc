@@ -119,6 +119,7 @@ bool FixedLagSmoother::initialize(const NavState& x0, const Matrix15d& P0, bool 
   node->t_ns = x0.t_ns;
   node->is_gnss_epoch = is_gnss_epoch;
   node->has_fix = gnss.has_value();
+  node->fix_quality = gnss ? gnss->quality : 0;
   gnss_epochs_ = is_gnss_epoch ? 1 : 0;
   node->gnss_seq = gnss_epochs_;
   x0.toBlocks(node->pose, node->sb);
@@ -208,6 +209,7 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
   node->t_ns = input.t_ns;
   node->is_gnss_epoch = input.is_gnss_epoch;
   node->has_fix = input.gnss.has_value();
+  node->fix_quality = input.gnss ? input.gnss->quality : 0;
   if (input.is_gnss_epoch) ++gnss_epochs_;
   node->gnss_seq = gnss_epochs_;
   NavState x_pred;
@@ -270,6 +272,7 @@ NodeOutput FixedLagSmoother::output(const Node& node) const {
   out.P = node.P;
   out.is_gnss_epoch = node.is_gnss_epoch;
   out.has_fix = node.has_fix;
+  out.fix_quality = node.fix_quality;
   out.refined_epochs = gnss_epochs_ - node.gnss_seq;
   out.state_cost = stateCost(node);
   return out;

@@ -45,6 +45,7 @@ struct GnssMeasurement {
   Eigen::Vector3d z_v_w = Eigen::Vector3d::Zero();          // antenna velocity, m/s
   Eigen::Matrix3d cov_v_w = Eigen::Matrix3d::Identity();    // (m/s)^2
   Eigen::Vector3d w_b_radps = Eigen::Vector3d::Zero();      // rate at the epoch (lever-arm term)
+  int quality = 0;                                          // RTKLIB Q of the source fix (GnssFix::quality)
 };
 
 // Everything needed to append one node.
@@ -64,6 +65,7 @@ struct NodeOutput {
   Matrix15d P = Matrix15d::Zero();
   bool is_gnss_epoch = false;
   bool has_fix = false;                      // an accepted GNSS fix is attached
+  int fix_quality = 0;                       // its RTKLIB Q (0 without a fix)
   int refined_epochs = 0;
   double state_cost = 0.0;  // ½Σρ(|r|²) of the factors touching the node, at release, 1
   EstimateLatency latency;

@@ -18,6 +18,7 @@ struct FixedLagSmoother::Node {
   TimeNs t_ns = 0;
   bool is_gnss_epoch = false;
   bool has_fix = false;  // an accepted GNSS position factor is attached
+  int fix_quality = 0;   // RTKLIB Q of that fix
   int gnss_seq = 0;  // GNSS epochs up to and including this node
   int slot = -1;     // index in the window (0 = oldest), refreshed before each chain solve
   double pose[kPoseSize];

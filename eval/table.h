@@ -11,7 +11,7 @@
 namespace rtfgo::eval {
 
 // The header cells after the leading columns, e.g.
-// "truth epochs | avail % | 3D RMSE | ... | A(1/2/5/10/15/20/30/50 m) %".
+// "truth epochs | avail % | 3D RMSE m | ... | A(1/2/5/10/15/20/30/50 m) %" (each header names its unit).
 std::string formatMetricsHeaderCells(const std::vector<double>& thresholds_m);
 
 // The value cells of one segment after the leading columns, e.g.

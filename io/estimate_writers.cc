@@ -55,10 +55,13 @@ std::string real(double v, const char* fmt) {
 
 }  // namespace
 
-int rtklibQualityOf(EstimateStatus status) {
-  switch (status) {
-    case EstimateStatus::kFused: return 1;
-    case EstimateStatus::kPropagating: return 2;
+int rtklibQualityOf(const Estimate& e) {
+  // RTKLIB's Q is the class of the solution (rtklib.h SOLQ_*): a fused state is as
+  // good as the class of the fixes it rests on, not an RTK fix by itself.
+  const bool known_class = e.gnss_quality >= 1 && e.gnss_quality <= 6;
+  switch (e.status) {
+    case EstimateStatus::kFused:
+    case EstimateStatus::kPropagating: return known_class ? e.gnss_quality : 5;
     case EstimateStatus::kInitializing: return 5;
     case EstimateStatus::kNoSolution: return 0;
   }
@@ -89,7 +92,11 @@ Status writeRtklibPos(const std::string& path, const std::vector<Estimate>& esti
     if (nl == std::string::npos) break;
     start = nl + 1;
   }
-  std::fprintf(f.get(), "%% rtfgo estimates (Q=1:fused,2:propagating,5:initializing; ns=0; age=time since last fix)\n");
+  std::fprintf(f.get(),
+               "%% rtfgo estimates: Q = the class of the GNSS input fused (1:fix,2:float,4:dgps,5:single; "
+               "5 also while initializing); IMU-propagated rows keep the class of the last fused input with ratio 0 "
+               "(no ambiguity ratio is computed here, so ratio is 0 on every row); ns=0; age=time since last fix; "
+               "the CSV output has status (fused/propagating) per row\n");
   // The format has no integrity column (an extra column would break RTKLIB's own
   // readers), so the header says what the sd columns are and where integrity is.
   std::fprintf(f.get(),
@@ -104,7 +111,7 @@ Status writeRtklibPos(const std::string& path, const std::vector<Estimate>& esti
                "sdvne    sdveu    sdvun\n",
                decimals == 3 ? 20 : 23, "GPST");
   for (const Estimate& e : estimates) {
-    const int q = rtklibQualityOf(e.status);
+    const int q = rtklibQualityOf(e);
     if (q == 0) continue;
     const Eigen::Matrix<double, 6, 1> sp = writableSd(e.cov_p_m2, 1e-4);
     const Eigen::Matrix<double, 6, 1> sv = writableSd(e.cov_v_m2ps2, 1e-5);
@@ -126,7 +133,7 @@ Status writeEstimatesCsv(const std::string& path, const std::vector<Estimate>& e
       "roll_deg,pitch_deg,yaw_deg,b_ax_mps2,b_ay_mps2,b_az_mps2,b_gx_radps,b_gy_radps,b_gz_radps,"
       "sd_p_e_m,sd_p_n_m,sd_p_u_m,sd_v_e_mps,sd_v_n_mps,sd_v_u_mps,sd_theta_x_rad,sd_theta_y_rad,sd_theta_z_rad,"
       "meas_t_gps_s,solve_time_s,iterations,window_size,tau,lag_s,refined_epochs,since_last_fix_s,fixes_rejected,"
-      "integrity,hpl_m,vpl_m\n",
+      "integrity,hpl_m,vpl_m,gnss_quality\n",
       f.get());
   for (const Estimate& e : estimates) {
     const Eigen::Vector3d rpy = eulerZyxFromRotation(e.q_w_b.normalized().toRotationMatrix()) * kRadToDeg;
@@ -146,7 +153,8 @@ Status writeEstimatesCsv(const std::string& path, const std::vector<Estimate>& e
            std::to_string(l.iterations) + "," + std::to_string(l.window_size) + "," + std::to_string(l.tau) + "," +
            real(l.lag_s, "%.6g") + "," + std::to_string(l.refined_epochs) + "," + real(l.since_last_fix_s, "%.4f") +
            "," + std::to_string(l.fixes_rejected) + "," + (e.integrity.degraded ? "degraded" : "nominal") + "," +
-           real(e.integrity.protection_h_m, "%.4g") + "," + real(e.integrity.protection_v_m, "%.4g") + "\n";
+           real(e.integrity.protection_h_m, "%.4g") + "," + real(e.integrity.protection_v_m, "%.4g") + "," +
+           std::to_string(rtklibQualityOf(e)) + "\n";
     std::fputs(row.c_str(), f.get());
   }
   return finish(std::move(f), path);

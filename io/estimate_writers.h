@@ -4,9 +4,11 @@
 // by readRtklibPos():
 //   * GPST calendar time "yyyy/mm/dd hh:mm:ss.sss" (3 decimals when every time
 //     is a whole ms, else 6);
-//   * Q from the status: kFused -> 1, kPropagating -> 2, kInitializing -> 5;
+//   * Q = RTKLIB's solution class of the GNSS input the state rests on
+//     (Estimate::gnss_quality: 1 fix, 2 float, 4 dgps, 5 single...): kFused and
+//     kPropagating rows carry it (5 when unknown), kInitializing -> 5;
 //     kNoSolution rows are skipped; ns = 0; age = latency.since_last_fix_s;
-//     ratio = 0;
+//     ratio = 0 (a header comment says propagated rows keep the input's class);
 //   * sdn sde sdu sdne sdeu sdun from cov_p_m2 (world ENU axes, taken as the
 //     local ENU at the point: the tilt between them is < 0.01 deg per km from
 //     the origin), cross terms as signed square roots (RTKLIB sqvar());
@@ -24,7 +26,9 @@
 //   sd_p_e_m,sd_p_n_m,sd_p_u_m,sd_v_e_mps,sd_v_n_mps,sd_v_u_mps,
 //   sd_theta_x_rad,sd_theta_y_rad,sd_theta_z_rad,
 //   meas_t_gps_s,solve_time_s,iterations,window_size,tau,lag_s,refined_epochs,
-//   since_last_fix_s,fixes_rejected
+//   since_last_fix_s,fixes_rejected,integrity,hpl_m,vpl_m,gnss_quality
+// status is fused / propagating / initializing / no_solution; gnss_quality the
+// RTKLIB Q the .pos writer gives the row (0 for no_solution).
 // t_gps_s / meas_t_gps_s exact to the ns. roll/pitch/yaw: Euler angles of
 // R_w_b (IMU body -> world ENU) in the ZYX order, R_w_b = Rz(yaw) Ry(pitch)
 // Rx(roll), right-handed about the ENU axes: yaw = angle of the body x axis
@@ -51,7 +55,7 @@ Status writeEstimatesCsv(const std::string& path, const std::vector<Estimate>& e
 // ZYX Euler angles (roll, pitch, yaw) in rad of R_w_b as documented above.
 Eigen::Vector3d eulerZyxFromRotation(const Eigen::Matrix3d& R_w_b);
 
-// RTKLIB Q written for a status (0 for kNoSolution = not written).
-int rtklibQualityOf(EstimateStatus status);
+// RTKLIB Q written for an estimate (0 for kNoSolution = not written).
+int rtklibQualityOf(const Estimate& e);
 
 }  // namespace rtfgo::io

@@ -239,6 +239,13 @@ rtfgo_dds_Estimate toDds(const Estimate& e, const std::string& vehicle_id, std::
   m.latency.lag_s = e.latency.lag_s;
   m.latency.refined_epochs = e.latency.refined_epochs;
   m.latency.since_last_fix_s = e.latency.since_last_fix_s;
+  m.latency.fixes_rejected = e.latency.fixes_rejected;
+  m.b_a_mps2 = vec(e.b_a);
+  m.b_g_radps = vec(e.b_g);
+  toRowMajor(e.cov_p_m2, m.cov_p_enu_m2);
+  toRowMajor(e.cov_v_m2ps2, m.cov_v_enu_m2ps2);
+  toRowMajor(e.cov_theta_rad2, m.cov_theta_rad2);
+  m.gnss_quality = e.gnss_quality;
   // As HTTP's null integrity object: no state behind it (initializing, or
   // no_solution with a zero covariance), no integrity ("", 0 m).
   const bool solved = e.status != EstimateStatus::kInitializing &&
@@ -263,9 +270,12 @@ Estimate fromDds(const rtfgo_dds_Estimate& m) {
   e.p_w_b = vec(m.p_w_b_enu_m);
   e.v_w = vec(m.v_w_enu_mps);
   e.q_w_b = Eigen::Quaterniond(m.q_w_b_xyzw[3], m.q_w_b_xyzw[0], m.q_w_b_xyzw[1], m.q_w_b_xyzw[2]);
-  e.cov_p_m2 = vec(m.sd_p_enu_m).cwiseAbs2().asDiagonal();
-  e.cov_v_m2ps2 = vec(m.sd_v_enu_mps).cwiseAbs2().asDiagonal();
-  e.cov_theta_rad2 = vec(m.sd_theta_rad).cwiseAbs2().asDiagonal();
+  e.b_a = vec(m.b_a_mps2);
+  e.b_g = vec(m.b_g_radps);
+  e.cov_p_m2 = fromRowMajor(m.cov_p_enu_m2);
+  e.cov_v_m2ps2 = fromRowMajor(m.cov_v_enu_m2ps2);
+  e.cov_theta_rad2 = fromRowMajor(m.cov_theta_rad2);
+  e.gnss_quality = m.gnss_quality;
   e.latency.measurement_t_ns = m.latency.measurement_t_ns;
   e.latency.solve_time_s = m.latency.solve_time_s;
   e.latency.iterations = m.latency.iterations;
@@ -274,6 +284,7 @@ Estimate fromDds(const rtfgo_dds_Estimate& m) {
   e.latency.lag_s = m.latency.lag_s;
   e.latency.refined_epochs = m.latency.refined_epochs;
   e.latency.since_last_fix_s = m.latency.since_last_fix_s;
+  e.latency.fixes_rejected = m.latency.fixes_rejected;
   // Anything but "degraded" (also a peer without the field) reads as nominal.
   e.integrity.degraded = std::strcmp(m.integrity, "degraded") == 0;
   e.integrity.protection_h_m = m.protection_h_m;

@@ -16,6 +16,8 @@
 #include <cmath>
 #include <limits>
 
+#include "io/nmea_writer.h"
+#include "server/api_docs.h"
 #include "server/auth.h"
 #include "server/clock.h"
 #include "server/http_connection.h"
@@ -209,7 +211,9 @@ void HttpServer::routes() {
       }
       return httplib::Server::HandlerResponse::Handled;
     }
-    if (token.empty() || req.path == "/healthz" || req.path == "/readyz") {
+    // The probes and the published contract (the same for every client) need no token.
+    if (token.empty() || req.path == "/healthz" || req.path == "/readyz" || req.path == "/openapi.json" ||
+        req.path == "/docs" || req.path == "/docs/redoc.standalone.js") {
       return httplib::Server::HandlerResponse::Unhandled;
     }
     if (!bearerTokenMatches(req.get_header_value("Authorization"), token)) {
@@ -252,6 +256,20 @@ void HttpServer::routes() {
   http_->Get("/metrics", [svc](const httplib::Request&, httplib::Response& res) {
     res.set_content(svc->metricsText(), "text/plain; version=0.0.4");
   });
+  http_->Get("/openapi.json", [](const httplib::Request&, httplib::Response& res) {
+    const std::string_view text = api_docs::openapiJson();
+    res.set_content(text.data(), text.size(), kJson);
+  });
+  auto docs = [svc](std::string_view body, const char* type) {
+    return [svc, body, type](const httplib::Request&, httplib::Response& res) {
+      if (api_docs::redocBundle().empty()) {
+        return fail(svc, res, makeError(ErrorKind::kNotFound, "the /docs page is not bundled: build with -DRTFGO_API_DOCS=ON"));
+      }
+      res.set_content(body.data(), body.size(), type);
+    };
+  };
+  http_->Get("/docs", docs(api_docs::docsPage(), "text/html; charset=utf-8"));
+  http_->Get("/docs/redoc.standalone.js", docs(api_docs::redocBundle(), "text/javascript; charset=utf-8"));
 
   http_->Post("/v1/sessions", [svc](const httplib::Request& req, httplib::Response& res) {
     if (!jsonBody(svc, req, res)) return;
@@ -298,8 +316,11 @@ void HttpServer::routes() {
     std::optional<TimeNs> t;
     ServiceError err;
     if (!queryTime(req, "t", &t, &err)) return fail(svc, res, err);
+    const std::string fmt_s = req.has_param("format") ? req.get_param_value("format") : "json";
+    if (fmt_s != "json" && fmt_s != "nmea") return fail(svc, res, makeError(ErrorKind::kBadRequest, "json|nmea", "format"));
     Outcome<EstimateOut> e = svc->estimate(req.matches[1], t);
     if (!e.ok()) return fail(svc, res, e.error());
+    if (fmt_s == "nmea") return res.set_content(io::nmeaSentences(e->estimate), "text/plain");
     res.set_content(json_codec::estimateJson(req.matches[1], e.value()), kJson);
   });
   http_->Get(R"(/v1/sessions/([^/]+)/trajectory)", [svc](const httplib::Request& req, httplib::Response& res) {

@@ -27,6 +27,9 @@ json sdOf(const Eigen::Matrix3d& c) {
                       std::sqrt(std::max(0.0, c(2, 2)))});
 }
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }  // null = infinite
+json mat(const Eigen::Matrix3d& m) {
+  return json::array({vec(m.row(0).transpose()), vec(m.row(1).transpose()), vec(m.row(2).transpose())});
+}
 
 json estimateObject(const std::string& vehicle_id, const EstimateOut& o) {
   const Estimate& e = o.estimate;
@@ -54,6 +57,10 @@ json estimateObject(const std::string& vehicle_id, const EstimateOut& o) {
   j["sd_p_enu_m"] = solved ? sdOf(e.cov_p_m2) : none;
   j["sd_v_enu_mps"] = solved ? sdOf(e.cov_v_m2ps2) : none;
   j["sd_theta_rad"] = solved ? sdOf(e.cov_theta_rad2) : none;
+  j["cov_p_enu_m2"] = solved ? mat(e.cov_p_m2) : none;
+  j["cov_v_enu_m2ps2"] = solved ? mat(e.cov_v_m2ps2) : none;
+  j["cov_theta_rad2"] = solved ? mat(e.cov_theta_rad2) : none;
+  j["gnss_quality"] = e.gnss_quality;
   j["integrity"] = solved ? json{{"status", e.integrity.degraded ? "degraded" : "nominal"},
                                  {"protection_h_m", num(e.integrity.protection_h_m)},
                                  {"protection_v_m", num(e.integrity.protection_v_m)}}

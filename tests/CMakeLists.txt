@@ -40,6 +40,10 @@ foreach(src ${RTFGO_TEST_SOURCES})
   endif()
 endforeach()
 
+# The /docs page test drives headless Chromium with the playwright-core the build
+# installed next to Redoc (server/CMakeLists.txt, RTFGO_API_DOCS).
+target_compile_definitions(server_api_docs_test PRIVATE RTFGO_NODE_MODULES="${RTFGO_NODE_MODULES}")
+
 # Client tests (tests/client_*_test.cc) also link the client (client/), the
 # streaming library (tools/stream) and the server they run in-process.
 foreach(src ${RTFGO_TEST_SOURCES})

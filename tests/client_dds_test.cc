@@ -77,6 +77,13 @@ void expectSame(const std::vector<Estimate>& ref, const std::vector<Estimate>& g
     EXPECT_LT((got[i].v_w - ref[i].v_w).norm(), tol) << what << " " << i;
     EXPECT_LT(got[i].q_w_b.angularDistance(ref[i].q_w_b), tol) << what << " " << i;
     EXPECT_NEAR(std::sqrt(got[i].cov_p_m2(0, 0)), std::sqrt(ref[i].cov_p_m2(0, 0)), tol) << what << " " << i;
+    // Biases and the full covariances (cross terms too), whichever transport carried them.
+    EXPECT_LT((got[i].b_a - ref[i].b_a).norm(), tol) << what << " " << i;
+    EXPECT_LT((got[i].b_g - ref[i].b_g).norm(), tol) << what << " " << i;
+    EXPECT_LT((got[i].cov_p_m2 - ref[i].cov_p_m2).cwiseAbs().maxCoeff(), tol) << what << " " << i;
+    EXPECT_LT((got[i].cov_v_m2ps2 - ref[i].cov_v_m2ps2).cwiseAbs().maxCoeff(), tol) << what << " " << i;
+    EXPECT_LT((got[i].cov_theta_rad2 - ref[i].cov_theta_rad2).cwiseAbs().maxCoeff(), tol) << what << " " << i;
+    EXPECT_EQ(got[i].gnss_quality, ref[i].gnss_quality) << what << " " << i;
     // Integrity arrives as the estimator made it, whichever transport carried it.
     EXPECT_EQ(got[i].integrity.degraded, ref[i].integrity.degraded) << what << " " << i;
     EXPECT_NEAR(got[i].integrity.protection_h_m, ref[i].integrity.protection_h_m, tol) << what << " " << i;
@@ -146,6 +153,28 @@ TEST(ClientDds, NoServerOnTheDomainGivesUpWithAnIoError) {
   EXPECT_NE(s.message().find("no rtfgo-server"), std::string::npos) << s.message();
 }
 
+// The IDL estimate carries the biases, the full covariances and the input class
+// (no network needed).
+TEST(ClientDds, EstimateWireCarriesBiasesAndFullCovariance) {
+  Estimate e;
+  e.status = EstimateStatus::kFused;
+  e.b_a = Eigen::Vector3d(0.01, -0.02, 0.03);
+  e.b_g = Eigen::Vector3d(1e-4, -2e-4, 3e-4);
+  e.cov_p_m2 << 0.09, -0.01, 0.004, -0.01, 0.16, -0.009, 0.004, -0.009, 0.25;
+  e.cov_v_m2ps2 << 0.0025, 1e-4, 0, 1e-4, 0.0036, -2e-4, 0, -2e-4, 0.0049;
+  e.cov_theta_rad2 << 1e-4, 0, 3e-6, 0, 4e-4, 0, 3e-6, 0, 9e-4;
+  e.gnss_quality = 4;
+  e.latency.fixes_rejected = 3;
+  const Estimate back = dds_wire::fromDds(dds_wire::toDds(e, "v", 7));
+  EXPECT_EQ(back.b_a, e.b_a);
+  EXPECT_EQ(back.b_g, e.b_g);
+  EXPECT_EQ(back.cov_p_m2, e.cov_p_m2);
+  EXPECT_EQ(back.cov_v_m2ps2, e.cov_v_m2ps2);
+  EXPECT_EQ(back.cov_theta_rad2, e.cov_theta_rad2);
+  EXPECT_EQ(back.gnss_quality, 4);
+  EXPECT_EQ(back.latency.fixes_rejected, 3);
+}
+
 TEST(ClientDds, StreamOverDdsEqualsHttpAndTheInProcessEstimator) {
   REQUIRE_NETNS();
   const int domain = testDomain();
@@ -210,6 +239,10 @@ TEST(ClientDds, StreamOverDdsEqualsHttpAndTheInProcessEstimator) {
   Result<Estimate> e_http = http.estimate("d", mid);
   ASSERT_TRUE(e_dds.ok() && e_http.ok()) << e_dds.status().toString();
   expectSame({e_http.value()}, {e_dds.value()}, "estimate at t");
+  // What the comparisons above rest on is there: a learnt bias and correlated covariance.
+  EXPECT_GT(e_http->b_g.norm(), 0.0);
+  EXPECT_NE(e_http->cov_p_m2(0, 1), 0.0);
+  EXPECT_NE(e_dds->cov_v_m2ps2(0, 1), 0.0);
   // trajectoryText goes to the optional HTTP URL.
   Result<std::string> pos = dds.trajectoryText("d", TrajectoryKind::kSmoothed, TrajectoryFormat::kPos);
   ASSERT_TRUE(pos.ok()) << pos.status().toString();

@@ -22,6 +22,8 @@
 #include "server/http_server.h"
 #include "server/service.h"
 #include "server/test_http_server.h"
+#include "io/nmea.h"
+#include "io/rtklib_pos.h"
 #include "tools/replay/replay.h"
 
 extern char** environ;
@@ -151,7 +153,9 @@ TEST_F(StreamCli, MainJobPrintsReplaysTableAndProgressLines) {
 TEST_F(StreamCli, JsonAndQuiet) {
   ServerFixture f;
   std::vector<std::string> args = mainJob(f.url());
-  args.insert(args.end(), {"--json", "--quiet"});
+  const std::string nmea = ::testing::TempDir() + "/client_stream_cli_rt.txt";
+  const std::string pos = ::testing::TempDir() + "/client_stream_cli_rt.pos";
+  args.insert(args.end(), {"--json", "--quiet", "--nmea-out", nmea, "--out", pos});
   const ExeRun run = runStream(args);
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_TRUE(run.err.empty()) << run.err;
@@ -179,6 +183,34 @@ TEST_F(StreamCli, JsonAndQuiet) {
   ASSERT_EQ(j["gnss_segments"].size(), 2u);
   EXPECT_GT(j["realtime_segments"][0]["integrity_epochs"].get<int>(), 0);
   EXPECT_GT(j["gnss_segments"][0]["integrity_epochs"].get<int>(), 0);  // the .pos sd columns
+  // A(theta) in ascending theta.
+  const nlohmann::json& a = j["smoothed_segments"][0]["A_pct"];
+  ASSERT_EQ(a.size(), 8u);
+  for (std::size_t k = 1; k < a.size(); ++k) EXPECT_LT(a[k - 1]["theta_m"], a[k]["theta_m"]) << a.dump();
+  // The real-time trajectory as NMEA (read back) and as .pos: the same epochs, the
+  // class of the RTK-fixed input (.pos Q 1, GGA 4 which the reader maps to Q 1).
+  Result<std::vector<GnssFix>> from_nmea = io::readNmea(nmea);
+  Result<std::vector<GnssFix>> from_pos = io::readRtklibPos(pos);
+  ASSERT_TRUE(from_nmea.ok()) << from_nmea.status().toString();
+  ASSERT_TRUE(from_pos.ok()) << from_pos.status().toString();
+  // Rows still initializing are Q 5 in the .pos and a no-position GGA in NMEA.
+  std::vector<GnssFix> solved;
+  for (const GnssFix& p : from_pos.value()) {
+    if (p.quality != 5) solved.push_back(p);
+  }
+  ASSERT_GT(solved.size(), 1000u);
+  ASSERT_EQ(from_nmea->size(), solved.size());
+  for (std::size_t k = 0; k < solved.size(); k += 97) {
+    const GnssFix& n = from_nmea.value()[k];
+    const GnssFix& p = solved[k];
+    EXPECT_LE(std::llabs(n.t_ns - p.t_ns), 5000000LL) << k;
+    EXPECT_NEAR(n.lat_deg, p.lat_deg, 1e-8) << k;
+    EXPECT_NEAR(n.lon_deg, p.lon_deg, 1e-8) << k;
+    EXPECT_NEAR(n.h_m, p.h_m, 1e-3) << k;
+    EXPECT_EQ(p.quality, 1) << k;
+    EXPECT_EQ(n.quality, 1) << k;
+    EXPECT_NEAR(std::sqrt(n.cov_enu_m2(2, 2)), std::sqrt(p.cov_enu_m2(2, 2)), 2e-4) << k;
+  }
 }
 
 TEST_F(StreamCli, ExitCodes) {

@@ -206,6 +206,32 @@ TEST(ClientStream, CoastDatasetOverHttpScoresLikeReplay) {
     EXPECT_GE(f["geometry"]["coordinates"].size(), 2u);
   }
 
+  // The figures' content: the availability figures on one 0-100 % scale, the outage
+  // close-up marks the real-time points inside the outage, and the error figure says
+  // when the GNSS input is the truth source (drive-0708's truth is its own RTK track).
+  {
+    const std::vector<stream::NamedFigure> figures = stream::streamFigures(r.value(), "drive-0708");
+    int availability = 0;
+    bool outage_marked = false, gnss_note = false;
+    for (const stream::NamedFigure& f : figures) {
+      if (f.file_name.rfind("availability_", 0) == 0) {
+        ++availability;
+        EXPECT_EQ(f.figure.y_min, 0.0) << f.file_name;
+        EXPECT_EQ(f.figure.y_max, 100.0) << f.file_name;
+      }
+      for (const plot::Series& s : f.figure.series) {
+        if (f.file_name == "trajectory_outage.png" && s.title == "real-time during the outage") {
+          outage_marked = !s.x.empty();
+        }
+        if (f.file_name == "error_time.png" && s.title.rfind("GNSS input", 0) == 0) {
+          gnss_note = s.title.find("truth source") != std::string::npos;
+        }
+      }
+    }
+    EXPECT_EQ(availability, 2);
+    EXPECT_TRUE(outage_marked);
+    EXPECT_TRUE(gnss_note);
+  }
   // Figures: valid PNGs of the requested size.
   if (!plot::gnuplotAvailable()) GTEST_SKIP() << "gnuplot not on PATH: figures not checked";
   Result<std::vector<std::string>> figs = stream::writeStreamPlots(tmp + "/plots", r.value(), "drive-0708");

@@ -5,7 +5,9 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -45,6 +47,7 @@ Estimate makeEstimate(TimeNs t_ns, EstimateStatus status) {
   e.latency.since_last_fix_s = 0.25;
   e.latency.lag_s = 10.0;
   e.latency.tau = 2;
+  e.gnss_quality = 1;
   return e;
 }
 
@@ -64,6 +67,7 @@ TEST(EstimateWriters, PosRereadsWithQualityCovarianceAndVelocity) {
                                makeEstimate(t0 + 10000000, EstimateStatus::kPropagating),
                                makeEstimate(t0 + 20000000, EstimateStatus::kNoSolution),
                                makeEstimate(t0 + 30000000, EstimateStatus::kInitializing)};
+  est[1].gnss_quality = 4;  // propagated from a DGPS fix: stays DGPS, not "float"
   est[3].cov_p_m2.setZero();  // still re-readable (floored sd)
   est[3].cov_v_m2ps2.setZero();
   const std::string path = tempPath("a.pos");
@@ -82,6 +86,11 @@ TEST(EstimateWriters, PosRereadsWithQualityCovarianceAndVelocity) {
   EXPECT_NE(sd_note.find("consider term"), std::string::npos) << sd_note;
   EXPECT_NE(sd_note.find("HPL = 6.0 x horizontal semi-major sd"), std::string::npos) << sd_note;
   EXPECT_NE(sd_note.find("VPL = 5.33 x sdu"), std::string::npos) << sd_note;
+  std::ifstream again(path);
+  std::string header;
+  while (std::getline(again, line) && line.rfind("%", 0) == 0) header += line + "\n";
+  EXPECT_NE(header.find("IMU-propagated rows keep the class of the last fused input with ratio 0"), std::string::npos)
+      << header;
 
   ReadReport rep;
   auto r = readRtklibPos(path, &rep);
@@ -92,7 +101,7 @@ TEST(EstimateWriters, PosRereadsWithQualityCovarianceAndVelocity) {
   EXPECT_EQ(r.value()[1].t_ns, t0 + 10000000);
   EXPECT_EQ(r.value()[2].t_ns, t0 + 30000000);
   EXPECT_EQ(r.value()[0].quality, 1);
-  EXPECT_EQ(r.value()[1].quality, 2);
+  EXPECT_EQ(r.value()[1].quality, 4);
   EXPECT_EQ(r.value()[2].quality, 5);
   const GnssFix& f = r.value()[0];
   EXPECT_NEAR(f.lat_deg, est[0].lat_deg, 1e-9);
@@ -149,8 +158,51 @@ TEST(EstimateWriters, CsvColumns) {
   EXPECT_EQ(cell("sd_theta_z_rad"), "0.03");
   EXPECT_EQ(cell("meas_t_gps_s"), "1436038458.749000001");
   EXPECT_EQ(cell("tau"), "2");
+  EXPECT_EQ(cell("gnss_quality"), "1");
   EXPECT_NE(row1.find(",no_solution,"), std::string::npos);
   EXPECT_NE(row1.find(",inf,"), std::string::npos);
+}
+
+// RTKLIB's meaning of Q: the class of the fused input, for fused and propagated
+// rows alike; an unknown class is not promoted above single point.
+TEST(EstimateWriters, QualityIsTheInputClass) {
+  Estimate e = makeEstimate(0, EstimateStatus::kFused);
+  for (int q : {1, 2, 4, 5}) {
+    e.gnss_quality = q;
+    e.status = EstimateStatus::kFused;
+    EXPECT_EQ(rtklibQualityOf(e), q);
+    e.status = EstimateStatus::kPropagating;
+    EXPECT_EQ(rtklibQualityOf(e), q);
+  }
+  e.gnss_quality = 0;
+  EXPECT_EQ(rtklibQualityOf(e), 5);
+  e.status = EstimateStatus::kNoSolution;
+  EXPECT_EQ(rtklibQualityOf(e), 0);
+}
+
+// RTKLIB's own pos2kml reads the .pos and names the fix type in its GPX: a run fed
+// single-point fixes must not come out as "fix" (RTK fixed).
+TEST(EstimateWriters, Pos2kmlReportsTheInputClass) {
+  if (std::system("command -v pos2kml >/dev/null 2>&1") != 0) GTEST_SKIP() << "pos2kml (Debian rtklib) not installed";
+  const TimeNs t0 = 1305253993 * kNsPerS;
+  std::vector<Estimate> est;
+  const int classes[] = {5, 5, 4, 2, 1};
+  for (int k = 0; k < 5; ++k) {
+    est.push_back(makeEstimate(t0 + k * kNsPerS, k == 1 ? EstimateStatus::kPropagating : EstimateStatus::kFused));
+    est.back().gnss_quality = classes[k];
+  }
+  const std::string pos = tempPath("p2k.pos");
+  const std::string gpx = tempPath("p2k.gpx");
+  ASSERT_TRUE(writeRtklibPos(pos, est, "").ok());
+  ASSERT_EQ(std::system(("pos2kml -gpx -o " + gpx + " " + pos + " >/dev/null 2>&1").c_str()), 0);
+  std::ifstream in(gpx);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::string> fixes;
+  for (std::size_t at = text.find("<fix>"); at != std::string::npos; at = text.find("<fix>", at + 1)) {
+    fixes.push_back(text.substr(at + 5, text.find("</fix>", at) - at - 5));
+  }
+  // pos2kml's GPX names: single -> "3d", dgps, float, fix.
+  EXPECT_EQ(fixes, (std::vector<std::string>{"3d", "3d", "dgps", "float", "fix"})) << text;
 }
 
 TEST(EstimateWriters, UnwritablePath) {

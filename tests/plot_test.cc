@@ -52,6 +52,11 @@ TEST(Plot, EveryStyleLogAxesEqualAxesAndAnEmptyFigureRender) {
     f.series[0].style = style;
     f.log_y = true;   // non-positive values become gaps
     f.equal_axes = std::string(style) == "points";
+    if (std::string(style) == "steps") {  // a fixed y range (gnuplot accepts the script)
+      f.log_y = false;
+      f.y_min = -2.0;
+      f.y_max = 2.0;
+    }
     const std::string png = test::tempPath("plot", std::string("style_") + style + ".png");
     Status s = renderPng(f, png);
     ASSERT_TRUE(s.ok()) << style << ": " << s.toString();

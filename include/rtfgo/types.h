@@ -89,6 +89,9 @@ struct Estimate {
   TimeNs t_ns = 0;
   EstimateStatus status = EstimateStatus::kNoSolution;
   EstimateKind kind = EstimateKind::kCurrent;
+  // RTKLIB Q class (GnssFix::quality) of the GNSS input the state rests on: a fused
+  // state's own fix, else the newest accepted fix before it (0 = none yet).
+  int gnss_quality = 0;
   std::int64_t state_id = -1;      // node id for fused/smoothed/final; -1 if propagated
   Eigen::Vector3d p_w_b = Eigen::Vector3d::Zero();  // IMU position, ENU m
   double lat_deg = 0.0, lon_deg = 0.0, h_m = 0.0;   // same point, WGS84

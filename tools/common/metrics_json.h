@@ -1,7 +1,9 @@
 // JSON form of the per-segment accuracy metrics, shared by the command-line tools
-// (rtfgo-replay --json, rtfgo-stream --json). Non-finite figures become null.
+// (rtfgo-replay --json, rtfgo-stream --json). Non-finite figures become null;
+// A_pct lists A(theta) as {"theta_m", "pct"} objects in ascending theta.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -25,10 +27,15 @@ inline nlohmann::json metricsJson(const std::vector<eval::SegmentMetrics>& metri
     s["median_3d_m"] = num(m.median_3d_m);
     s["p95_3d_m"] = num(m.p95_3d_m);
     s["max_3d_m"] = num(m.max_3d_m);
-    nlohmann::json at;
-    for (std::size_t k = 0; k < m.thresholds_m.size(); ++k) {
-      at[std::to_string(static_cast<int>(m.thresholds_m[k]))] = m.availability_at_pct[k];
+    // A(theta) as [{"theta_m", "pct"}] in ascending theta: JSON object keys would
+    // sort as strings ("1", "10", "15", "2") and drop a fractional theta.
+    nlohmann::json at = nlohmann::json::array();
+    for (std::size_t k = 0; k < m.thresholds_m.size() && k < m.availability_at_pct.size(); ++k) {
+      at.push_back({{"theta_m", m.thresholds_m[k]}, {"pct", m.availability_at_pct[k]}});
     }
+    std::sort(at.begin(), at.end(), [](const nlohmann::json& a, const nlohmann::json& b) {
+      return a["theta_m"].get<double>() < b["theta_m"].get<double>();
+    });
     s["A_pct"] = at;
     s["integrity_epochs"] = m.integrity_epochs;
     s["misleading_pct"] = num(m.misleading_pct);

@@ -23,7 +23,8 @@ sweep, ablations).
   --gnss FILE            GNSS input of the preceding --dataset (default DIR/gnss.pos)
   --config FILE          base estimator config (default: config/estimator.json under --root)
   --out DIR              results folder (required)
-  --grid small|full      small = CI (seconds), full = docs/RESULTS.md (default small)
+  --grid small|full      small = a reduced grid (1 curve tau, 2 lags, 4 propagation caps,
+                         2 ablations per dataset), full = the docs/RESULTS.md grid (default small)
   --jobs N               runs in parallel (default 1; timings are cleanest with 1)
   --root DIR             repository root (default .)
   --shared-data DIR      shared data folder (default ROOT/../shared/data)

@@ -84,6 +84,7 @@ std::string buildScript(const Figure& fig, const std::string& png_path, const st
   if (fig.equal_axes) g << "set size ratio -1\n";
   if (fig.log_x) g << "set logscale x\n";
   if (fig.log_y) g << "set logscale y\n";
+  if (fig.y_min < fig.y_max) g << "set yrange [" << fig.y_min << ":" << fig.y_max << "]\n";
   const char* band_color = "#d8d8d8";
   int obj = 1;
   for (const Band& b : fig.shaded) {

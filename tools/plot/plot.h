@@ -32,6 +32,9 @@ struct Figure {
   std::vector<Band> shaded;
   std::string shaded_title = "";        // legend entry for the bands ("" = none)
   bool equal_axes = false, log_x = false, log_y = false;
+  // A fixed y range when y_min < y_max (else gnuplot's autoscale): figures meant
+  // to be compared side by side share it.
+  double y_min = 0.0, y_max = 0.0;
   int width_px = 1000, height_px = 700;
 };
 

@@ -40,7 +40,7 @@ truth.csv, dataset.json) and, with truth present, prints per segment: availabili
   --log FILE.csv         write every update (time, fix accepted or why not, NIS, reset and
                          why, robust window) as CSV: the decisions behind the trajectory
   --json                 print one JSON object (metrics, timing) instead of tables
-  --quiet                do not print the options at start-up
+  --verbose              print the effective estimator options (to stderr) first
   --help                 this text
 )";
 
@@ -86,7 +86,7 @@ bool writeUpdateLog(const std::string& path, const std::vector<rtfgo::UpdateSumm
 int main(int argc, char** argv) {
   rtfgo::replay::ReplayConfig cfg;
   std::string out_pos, out_csv, out_log;
-  bool json = false, quiet = false;
+  bool json = false, verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto need = [&](const char* name) -> std::string {
@@ -143,8 +143,10 @@ int main(int argc, char** argv) {
       out_log = need("--log");
     } else if (a == "--json") {
       json = true;
+    } else if (a == "--verbose") {
+      verbose = true;
     } else if (a == "--quiet") {
-      quiet = true;
+      // Accepted for scripts written against older versions; the dump is opt-in (--verbose).
     } else {
       std::fprintf(stderr, "rtfgo-replay: unknown argument '%s' (see --help)\n", a.c_str());
       return 2;
@@ -165,7 +167,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   const rtfgo::replay::ReplayResult& res = r.value();
-  if (!quiet && !json) std::fprintf(stderr, "options:\n%s\n", res.options.toString().c_str());
+  if (verbose && !json) std::fprintf(stderr, "options:\n%s\n", res.options.toString().c_str());
   for (const std::string& w : res.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (!out_pos.empty()) {
     rtfgo::Status s = rtfgo::io::writeRtklibPos(out_pos, res.outputs, "rtfgo-replay " + cfg.dataset_dir);

@@ -69,6 +69,8 @@ Outputs (format by extension: .pos RTKLIB, .csv with covariance/status/latency,
 .geojson or .json GeoJSON; each flag may be given several times):
   --out FILE             the real-time trajectory
   --smoothed-out FILE    the smoothed trajectory
+  --nmea-out FILE        the real-time trajectory as NMEA 0183 GGA/RMC/GST (any
+                         extension; --out FILE.nmea does the same)
   --plot DIR             PNG figures (gnuplot): trajectory_enu.png, error_time.png,
                          availability_<segment>.png
   --json                 print one JSON object instead of the tables
@@ -93,7 +95,7 @@ Result<CliOptions> parseArgs(const std::vector<std::string>& args) {
     static const char* const kValued[] = {
         "--url",          "--dds-domain", "--token",      "--dataset",         "--gnss",  "--vehicle",    "--config",
         "--imu-preset",   "--tau",        "--lag",        "--max-propagation", "--speed", "--batch-rate", "--out",
-        "--smoothed-out", "--plot",       "--stop-after", "--retry-for"};
+        "--smoothed-out", "--nmea-out", "--plot",       "--stop-after", "--retry-for"};
     const auto in = [&a](const auto& list) { return std::find(std::begin(list), std::end(list), a) != std::end(list); };
     if (!in(kSwitches) && !in(kValued)) return Status(StatusCode::kInvalidArgument, "unknown argument '" + a + "' (see --help)");
     if (in(kValued) && !take()) return bad(a, "needs a value");
@@ -139,6 +141,8 @@ Result<CliOptions> parseArgs(const std::vector<std::string>& args) {
       c.realtime_outputs.push_back(v);
     } else if (a == "--smoothed-out") {
       c.smoothed_outputs.push_back(v);
+    } else if (a == "--nmea-out") {
+      c.nmea_outputs.push_back(v);
     } else if (a == "--plot") {
       o.plot_dir = v;
     } else if (a == "--resume") {

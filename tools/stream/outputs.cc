@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/estimate_writers.h"
+#include "io/nmea_writer.h"
 
 namespace rtfgo::stream {
 namespace {
@@ -26,8 +27,9 @@ Result<OutputFormat> outputFormatFor(const std::string& path) {
   if (endsWith(path, ".pos")) return OutputFormat::kPos;
   if (endsWith(path, ".csv")) return OutputFormat::kCsv;
   if (endsWith(path, ".geojson") || endsWith(path, ".json")) return OutputFormat::kGeoJson;
+  if (endsWith(path, ".nmea")) return OutputFormat::kNmea;
   return Status(StatusCode::kInvalidArgument,
-                "output '" + path + "': unknown extension (want .pos, .csv, .geojson or .json)");
+                "output '" + path + "': unknown extension (want .pos, .csv, .geojson, .json or .nmea)");
 }
 
 std::string trajectoryGeoJson(const std::vector<Estimate>& estimates, const std::string& vehicle_id,
@@ -68,14 +70,17 @@ std::string trajectoryGeoJson(const std::vector<Estimate>& estimates, const std:
 }
 
 Status writeTrajectory(const std::string& path, const std::vector<Estimate>& estimates,
-                       const std::string& vehicle_id, const std::string& kind) {
-  Result<OutputFormat> format = outputFormatFor(path);
+                       const std::string& vehicle_id, const std::string& kind,
+                       std::optional<OutputFormat> forced) {
+  Result<OutputFormat> format = forced ? Result<OutputFormat>(*forced) : outputFormatFor(path);
   if (!format.ok()) return format.status();
   switch (format.value()) {
     case OutputFormat::kPos:
       return io::writeRtklibPos(path, estimates, "rtfgo-stream " + vehicle_id + " " + kind);
     case OutputFormat::kCsv:
       return io::writeEstimatesCsv(path, estimates);
+    case OutputFormat::kNmea:
+      return io::writeNmea(path, estimates);
     case OutputFormat::kGeoJson: {
       std::ofstream out(path, std::ios::binary);
       if (!out) return Status(StatusCode::kIoError, "cannot write '" + path + "'");

@@ -7,9 +7,11 @@
 //                       no solution or a gap longer than max_gap_s (so a map
 //                       does not draw a straight line across an outage), with
 //                       properties vehicle_id, kind, count, t_start_gps_s, t_end_gps_s.
+//   .nmea               NMEA 0183 GGA/RMC/GST per estimate (io::writeNmea).
 // Only fused/propagating estimates go into .pos and GeoJSON; the CSV has all.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,7 +20,7 @@
 
 namespace rtfgo::stream {
 
-enum class OutputFormat { kPos, kCsv, kGeoJson };
+enum class OutputFormat { kPos, kCsv, kGeoJson, kNmea };
 
 // The format for `path` by its extension (case-insensitive); kInvalidArgument
 // naming the accepted extensions otherwise.
@@ -31,7 +33,9 @@ std::string trajectoryGeoJson(const std::vector<Estimate>& estimates, const std:
 // Writes `estimates` (time order) to `path` in the format of its extension.
 // The .pos file starts with "% rtfgo-stream VEHICLE KIND"; kind ("realtime" /
 // "smoothed") also goes into the GeoJSON properties.
+// `format` overrides the extension.
 Status writeTrajectory(const std::string& path, const std::vector<Estimate>& estimates,
-                       const std::string& vehicle_id, const std::string& kind);
+                       const std::string& vehicle_id, const std::string& kind,
+                       std::optional<OutputFormat> format = std::nullopt);
 
 }  // namespace rtfgo::stream

@@ -135,26 +135,14 @@ std::vector<double> availabilityCurve(const std::vector<eval::EpochError>& epoch
   return out;
 }
 
-Result<std::vector<std::string>> writeStreamPlots(const std::string& dir, const StreamResult& r,
-                                                  const std::string& title) {
-  if (!plot::gnuplotAvailable()) {
-    return Status(StatusCode::kFailedPrecondition, "--plot needs gnuplot on PATH (Debian gnuplot-nox)");
-  }
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (!std::filesystem::is_directory(dir, ec)) return Status(StatusCode::kIoError, "cannot create '" + dir + "'");
-  std::vector<std::string> written;
-  auto render = [&](const plot::Figure& fig, const std::string& name) -> Status {
-    const std::string path = (std::filesystem::path(dir) / name).string();
-    const Status s = plot::renderPng(fig, path);
-    if (s.ok()) written.push_back(path);
-    return s;
-  };
+std::vector<NamedFigure> streamFigures(const StreamResult& r, const std::string& title) {
+  std::vector<NamedFigure> figures;
+  auto render = [&](const plot::Figure& fig, const std::string& name) { figures.push_back({name, fig}); };
 
   // Trajectory in ENU.
   LocalFrame frame = r.truth.frame();
   if (!frame.valid() && !r.gnss.empty()) frame = LocalFrame(r.gnss.front().lat_deg, r.gnss.front().lon_deg, r.gnss.front().h_m);
-  if (!frame.valid()) return written;  // nothing to draw
+  if (!frame.valid()) return figures;  // nothing to draw
   plot::Figure traj;
   traj.title = title + ": trajectory (ENU at the " + (r.truth.empty() ? "first fix)" : "first truth point)");
   traj.x_label = "east [m]";
@@ -181,8 +169,7 @@ Result<std::vector<std::string>> writeStreamPlots(const std::string& dir, const 
   traj.series.push_back(g);
   traj.series.push_back(enuTrack("real-time", r.realtime, frame, &times[2]));
   traj.series.push_back(enuTrack("smoothed", r.smoothed, frame, &times[3]));
-  Status s = render(traj, "trajectory_enu.png");
-  if (!s.ok()) return s;
+  render(traj, "trajectory_enu.png");
 
   // A close-up of the outage where the real-time track drifts furthest from
   // the truth (the longest outage without truth), 5 s before to 10 s after.
@@ -212,12 +199,17 @@ Result<std::vector<std::string>> writeStreamPlots(const std::string& dir, const 
                   nsToSeconds(outages[worst].first) - t_ref, nsToSeconds(outages[worst].second) - t_ref,
                   nsToSeconds(outages[worst].second - outages[worst].first));
     zoom.title = title + buf + (worst_score >= 1e-3 ? ", worst real-time drift" : "");
+    // The outage itself: the real-time estimates between the last fix before it and
+    // the first fix after it, drawn over the track.
+    plot::Series during = window(traj.series[2], times[2], outages[worst].first, outages[worst].second);
+    during.title = "real-time during the outage";
+    during.style = "points";
+    zoom.series.push_back(during);
     zoom.width_px = 1100;
     zoom.height_px = 800;
-    s = render(zoom, "trajectory_outage.png");
-    if (!s.ok()) return s;
+    render(zoom, "trajectory_outage.png");
   }
-  if (r.truth.empty()) return written;
+  if (r.truth.empty()) return figures;
 
   // Error over time with the outages shaded.
   eval::MetricsOptions mo;
@@ -235,13 +227,22 @@ Result<std::vector<std::string>> writeStreamPlots(const std::string& dir, const 
   err.height_px = 650;
   // An empty first series keeps the colours of the trajectory figure (series k = colour k).
   err.series.push_back({});
-  err.series.push_back(errorSeries("GNSS input", e_gn, t0));
+  // When the truth was made from the GNSS input itself (an RTK track as its own
+  // truth), its error is zero and the line lies on the floor: the legend says so.
+  std::vector<double> gnss_err;
+  for (const eval::EpochError& e : e_gn) {
+    if (e.solved) gnss_err.push_back(e.err_enu_m.norm());
+  }
+  std::sort(gnss_err.begin(), gnss_err.end());
+  const bool gnss_is_truth = !gnss_err.empty() && gnss_err[gnss_err.size() / 2] < kErrorFloorM;
+  err.series.push_back(errorSeries(gnss_is_truth ? "GNSS input (= the truth source: 0 m, drawn at the 1 mm floor)"
+                                                 : "GNSS input",
+                                   e_gn, t0));
   err.series.push_back(errorSeries("real-time", e_rt, t0));
   err.series.push_back(errorSeries("smoothed", e_sm, t0));
   for (const auto& [a, b] : outages) err.shaded.push_back({nsToSeconds(a - t0), nsToSeconds(b - t0)});
   err.shaded_title = "GNSS outage";
-  s = render(err, "error_time.png");
-  if (!s.ok()) return s;
+  render(err, "error_time.png");
 
   // A(theta) per segment.
   std::vector<double> thetas;
@@ -254,21 +255,39 @@ Result<std::vector<std::string>> writeStreamPlots(const std::string& dir, const 
     av.x_label = "theta: 3D error bound [m] (log scale)";
     av.y_label = "A(theta): truth epochs solved within theta [%]";
     av.log_x = true;
+    av.y_min = 0.0;  // every segment's figure on the same 0-100 % scale
+    av.y_max = 100.0;
     av.series.push_back({});  // colours as in the trajectory figure
     for (const auto& [name, epochs] : {std::pair{"GNSS input", &e_gn}, std::pair{"real-time", &e_rt},
                                        std::pair{"smoothed", &e_sm}}) {
       av.series.push_back({name, thetas, availabilityCurve(*epochs, seg, thetas), "lines"});
     }
-    s = render(av, "availability_" + fileSafe(seg.name) + ".png");
-    if (!s.ok()) return s;
+    render(av, "availability_" + fileSafe(seg.name) + ".png");
   }
 
   // Does the claimed sigma cover the error: 3D error vs claimed 3D sd per track.
   for (const auto& [name, epochs] : {std::pair{"gnss", &e_gn}, std::pair{"realtime", &e_rt},
                                      std::pair{"smoothed", &e_sm}}) {
-    s = render(plot::errorVsSigmaFigure(title + ": 3D error vs claimed 3D sd (" + name + ")", *epochs),
+    render(plot::errorVsSigmaFigure(title + ": 3D error vs claimed 3D sd (" + name + ")", *epochs),
                std::string("integrity_") + name + ".png");
+  }
+  return figures;
+}
+
+Result<std::vector<std::string>> writeStreamPlots(const std::string& dir, const StreamResult& r,
+                                                  const std::string& title) {
+  if (!plot::gnuplotAvailable()) {
+    return Status(StatusCode::kFailedPrecondition, "--plot needs gnuplot on PATH (Debian gnuplot-nox)");
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (!std::filesystem::is_directory(dir, ec)) return Status(StatusCode::kIoError, "cannot create '" + dir + "'");
+  std::vector<std::string> written;
+  for (const NamedFigure& f : streamFigures(r, title)) {
+    const std::string path = (std::filesystem::path(dir) / f.file_name).string();
+    const Status s = plot::renderPng(f.figure, path);
     if (!s.ok()) return s;
+    written.push_back(path);
   }
   return written;
 }

@@ -138,6 +138,11 @@ Status fetchAndWrite(const StreamConfig& c, Client& client, StreamResult* res) {
       res->files_written.push_back(path);
     }
   }
+  for (const std::string& path : c.nmea_outputs) {
+    const Status w = writeTrajectory(path, res->realtime, c.vehicle_id, "realtime", OutputFormat::kNmea);
+    if (!w.ok()) return w;
+    res->files_written.push_back(path);
+  }
   return Status::Ok();
 }
 

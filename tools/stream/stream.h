@@ -39,6 +39,7 @@ struct StreamConfig {
   double batch_rate_hz = 10.0;      // IMU batches per data second
   std::vector<std::string> realtime_outputs;  // files for the real-time trajectory (.pos/.csv/.geojson)
   std::vector<std::string> smoothed_outputs;  // files for the smoothed trajectory
+  std::vector<std::string> nmea_outputs;      // the real-time trajectory as NMEA, whatever the extension
   bool delete_session = true;       // DELETE the session at the end
   // The session exists already (409; e.g. this tool was restarted mid-stream):
   // continue it after the batches the server has (its last_seq) instead of failing. HTTP only.
