@@ -43,6 +43,7 @@ endforeach()
 # The /docs page test drives headless Chromium with the playwright-core the build
 # installed next to Redoc (server/CMakeLists.txt, RTFGO_API_DOCS).
 target_compile_definitions(server_api_docs_test PRIVATE RTFGO_NODE_MODULES="${RTFGO_NODE_MODULES}")
+add_dependencies(replay_cli_test rtfgo-replay)  # runs the executable
 
 # Client tests (tests/client_*_test.cc) also link the client (client/), the
 # streaming library (tools/stream) and the server they run in-process.
