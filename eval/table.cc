@@ -27,7 +27,8 @@ std::string formatMetricsHeaderCells(const std::vector<double>& thresholds_m) {
     if (k > 0) a += "/";
     a += shortNumber(thresholds_m[k]);
   }
-  return "truth epochs | avail % | 3D RMSE m | H RMSE m | V RMSE m | median 3D m | p95 3D m | max 3D m | A(" + a + " m) %";
+  return "truth epochs | avail % | 3D RMSE m | H RMSE m | V RMSE m | median 3D m | p95 3D m | max 3D m | A(" + a +
+         " m) %";
 }
 
 std::string formatMetricsCells(const SegmentMetrics& m) {

@@ -81,7 +81,7 @@ int ggaQuality(int rtklib_q) {
     case 1: return 4;  // RTK fixed
     case 2: return 5;  // RTK float
     case 3:
-    case 4: return 2;  // SBAS / DGPS: differential
+    case 4: return 2;   // SBAS / DGPS: differential
     default: return 1;  // single point, PPP
   }
 }
@@ -96,8 +96,8 @@ char rmcMode(int gga_quality) {
 }
 
 bool hasSolution(const Estimate& e) {
-  return (e.status == EstimateStatus::kFused || e.status == EstimateStatus::kPropagating) &&
-         std::isfinite(e.lat_deg) && std::isfinite(e.lon_deg) && std::isfinite(e.h_m);
+  return (e.status == EstimateStatus::kFused || e.status == EstimateStatus::kPropagating) && std::isfinite(e.lat_deg) &&
+         std::isfinite(e.lon_deg) && std::isfinite(e.h_m);
 }
 
 }  // namespace
@@ -117,12 +117,13 @@ std::string nmeaSentences(const Estimate& e, const NmeaOptions& options) {
   std::snprintf(date, sizeof(date), "%02d%02d%02d", utc.date.day, utc.date.month, utc.date.year % 100);
   const std::string& tk = options.talker;
   if (!hasSolution(e)) {
-    return nmeaFrame(tk + "GGA," + hms + ",,,,,0,,,,M,,M,,") + nmeaFrame(tk + "RMC," + hms + ",V,,,,,,," + date + ",,,N");
+    return nmeaFrame(tk + "GGA," + hms + ",,,,,0,,,,M,,M,,") +
+           nmeaFrame(tk + "RMC," + hms + ",V,,,,,,," + date + ",,,N");
   }
   const int q = ggaQuality(rtklibQualityOf(e));
   const std::string pos = angleField(e.lat_deg, true) + "," + angleField(e.lon_deg, false);
-  std::string out = nmeaFrame(tk + "GGA," + hms + "," + pos + "," + std::to_string(q) + ",,," + fixed(e.h_m, 4) +
-                              ",M,0.0,M,,");
+  std::string out =
+      nmeaFrame(tk + "GGA," + hms + "," + pos + "," + std::to_string(q) + ",,," + fixed(e.h_m, 4) + ",M,0.0,M,,");
   // Course: clockwise from north of the ENU velocity (v_w: E, N, U).
   const double speed_mps = std::hypot(e.v_w.x(), e.v_w.y());
   double course_deg = std::atan2(e.v_w.x(), e.v_w.y()) * kRadToDeg;
@@ -140,10 +141,10 @@ std::string nmeaSentences(const Estimate& e, const NmeaOptions& options) {
   if (orient_deg < 0) orient_deg += 180.0;
   if (orient_deg >= 180.0) orient_deg -= 180.0;
   const auto sd = [](double var) { return std::sqrt(std::max(0.0, var)); };
-  out += nmeaFrame(tk + "GST," + hms + ",," + fixed(sd(es.eigenvalues()(1)), 4) + "," +
-                   fixed(sd(es.eigenvalues()(0)), 4) + "," + fixed(orient_deg, 2) + "," +
-                   fixed(sd(e.cov_p_m2(1, 1)), 4) + "," + fixed(sd(e.cov_p_m2(0, 0)), 4) + "," +
-                   fixed(sd(e.cov_p_m2(2, 2)), 4));
+  out +=
+      nmeaFrame(tk + "GST," + hms + ",," + fixed(sd(es.eigenvalues()(1)), 4) + "," + fixed(sd(es.eigenvalues()(0)), 4) +
+                "," + fixed(orient_deg, 2) + "," + fixed(sd(e.cov_p_m2(1, 1)), 4) + "," +
+                fixed(sd(e.cov_p_m2(0, 0)), 4) + "," + fixed(sd(e.cov_p_m2(2, 2)), 4));
   return out;
 }
 

@@ -263,7 +263,8 @@ void HttpServer::routes() {
   auto docs = [svc](std::string_view body, const char* type) {
     return [svc, body, type](const httplib::Request&, httplib::Response& res) {
       if (api_docs::redocBundle().empty()) {
-        return fail(svc, res, makeError(ErrorKind::kNotFound, "the /docs page is not bundled: build with -DRTFGO_API_DOCS=ON"));
+        return fail(svc, res,
+                    makeError(ErrorKind::kNotFound, "the /docs page is not bundled: build with -DRTFGO_API_DOCS=ON"));
       }
       res.set_content(body.data(), body.size(), type);
     };
@@ -317,7 +318,8 @@ void HttpServer::routes() {
     ServiceError err;
     if (!queryTime(req, "t", &t, &err)) return fail(svc, res, err);
     const std::string fmt_s = req.has_param("format") ? req.get_param_value("format") : "json";
-    if (fmt_s != "json" && fmt_s != "nmea") return fail(svc, res, makeError(ErrorKind::kBadRequest, "json|nmea", "format"));
+    if (fmt_s != "json" && fmt_s != "nmea")
+      return fail(svc, res, makeError(ErrorKind::kBadRequest, "json|nmea", "format"));
     Outcome<EstimateOut> e = svc->estimate(req.matches[1], t);
     if (!e.ok()) return fail(svc, res, e.error());
     if (fmt_s == "nmea") return res.set_content(io::nmeaSentences(e->estimate), "text/plain");

@@ -44,6 +44,7 @@ endforeach()
 # installed next to Redoc (server/CMakeLists.txt, RTFGO_API_DOCS).
 target_compile_definitions(server_api_docs_test PRIVATE RTFGO_NODE_MODULES="${RTFGO_NODE_MODULES}")
 add_dependencies(replay_cli_test rtfgo-replay)  # runs the executable
+target_link_libraries(tools_metrics_json_test PRIVATE rtfgo::metrics_json)
 
 # Client tests (tests/client_*_test.cc) also link the client (client/), the
 # streaming library (tools/stream) and the server they run in-process.

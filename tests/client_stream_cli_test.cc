@@ -17,13 +17,13 @@
 #include <string>
 #include <vector>
 
-#include "tests/support/test_files.h"
 #include "eval/table.h"
+#include "io/nmea.h"
+#include "io/rtklib_pos.h"
 #include "server/http_server.h"
 #include "server/service.h"
 #include "server/test_http_server.h"
-#include "io/nmea.h"
-#include "io/rtklib_pos.h"
+#include "tests/support/test_files.h"
 #include "tools/replay/replay.h"
 
 extern char** environ;

@@ -360,7 +360,8 @@ TEST(EvalMetrics, TableMatchesTheBaselinesLayout) {
   none.availability_at_pct = {0.0, 0.0};
   EXPECT_EQ(formatMetricsCells(none), "164 | 0.0 | - | - | - | - | - | - | 0.0 / 0.0");
   EXPECT_EQ(formatMetricsHeaderCells(m.thresholds_m),
-            "truth epochs | avail % | 3D RMSE m | H RMSE m | V RMSE m | median 3D m | p95 3D m | max 3D m | A(1/2/5/10/15/20/30/50 m) %");
+            "truth epochs | avail % | 3D RMSE m | H RMSE m | V RMSE m | median 3D m | p95 3D m | max 3D m | "
+            "A(1/2/5/10/15/20/30/50 m) %");
   const std::string table = formatMetricsTable({m, none}, "GNSS-only");
   EXPECT_EQ(table.rfind("## GNSS-only\n\n| segment | truth epochs |", 0), 0u);
   EXPECT_NE(table.find("\n| whole | 549 | 42.6 | 14.74 |"), std::string::npos);

@@ -67,7 +67,7 @@ TEST(EstimateWriters, PosRereadsWithQualityCovarianceAndVelocity) {
                                makeEstimate(t0 + 10000000, EstimateStatus::kPropagating),
                                makeEstimate(t0 + 20000000, EstimateStatus::kNoSolution),
                                makeEstimate(t0 + 30000000, EstimateStatus::kInitializing)};
-  est[1].gnss_quality = 4;  // propagated from a DGPS fix: stays DGPS, not "float"
+  est[1].gnss_quality = 4;    // propagated from a DGPS fix: stays DGPS, not "float"
   est[3].cov_p_m2.setZero();  // still re-readable (floored sd)
   est[3].cov_v_m2ps2.setZero();
   const std::string path = tempPath("a.pos");
@@ -88,7 +88,7 @@ TEST(EstimateWriters, PosRereadsWithQualityCovarianceAndVelocity) {
   EXPECT_NE(sd_note.find("VPL = 5.33 x sdu"), std::string::npos) << sd_note;
   std::ifstream again(path);
   std::string header;
-  while (std::getline(again, line) && line.rfind("%", 0) == 0) header += line + "\n";
+  while (std::getline(again, line) && line.rfind('%', 0) == 0) header += line + "\n";
   EXPECT_NE(header.find("IMU-propagated rows keep the class of the last fused input with ratio 0"), std::string::npos)
       << header;
 

@@ -26,8 +26,8 @@ struct ExeRun {
 ExeRun runReplay(const std::string& extra) {
   const std::string dir = test::sourceDir() + "/tests/data/drive-0708";
   const std::string out = test::tempPath("replay_cli", "out.txt"), err = test::tempPath("replay_cli", "err.txt");
-  const std::string cmd = replayExe() + " --dataset " + dir + " --gnss " + dir + "/gnss_coast.pos " + extra + " > " +
-                          out + " 2> " + err;
+  const std::string cmd =
+      replayExe() + " --dataset " + dir + " --gnss " + dir + "/gnss_coast.pos " + extra + " > " + out + " 2> " + err;
   ExeRun r;
   const int status = std::system(cmd.c_str());
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

@@ -36,7 +36,7 @@ namespace {
 using json = nlohmann::json;
 
 struct Fixture : testing::LoopbackHttpServer {
-  explicit Fixture(ServerConfig c = base()) : LoopbackHttpServer(c) {}
+  explicit Fixture(const ServerConfig& c = base()) : LoopbackHttpServer(c) {}
   static ServerConfig base() {
     ServerConfig c;
     c.workers = 1;
@@ -116,7 +116,8 @@ TEST(ServerApiDocs, DocsPageRendersInHeadlessChromium) {
   ASSERT_TRUE(j.is_object()) << ss.str();
   EXPECT_NE(j["title"].get<std::string>().find("rtfgo-server HTTP JSON API"), std::string::npos) << ss.str();
   bool has_estimate = false;
-  for (const json& op : j["operations"]) has_estimate |= op.get<std::string>().find("Current estimate") != std::string::npos;
+  for (const json& op : j["operations"])
+    has_estimate |= op.get<std::string>().find("Current estimate") != std::string::npos;
   EXPECT_TRUE(has_estimate) << ss.str();
   EXPECT_TRUE(j["consoleErrors"].empty()) << ss.str();
   EXPECT_TRUE(j["failed"].empty()) << ss.str();

@@ -11,8 +11,14 @@ add_library(rtfgo::replay ALIAS rtfgo_replay)
 target_include_directories(rtfgo_replay PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_replay PUBLIC rtfgo::estimator rtfgo::io rtfgo::eval PRIVATE rtfgo_warnings)
 
+# The tools' JSON form of the accuracy metrics (rtfgo-replay --json, rtfgo-stream --json).
+add_library(rtfgo_metrics_json common/metrics_json.cc)
+add_library(rtfgo::metrics_json ALIAS rtfgo_metrics_json)
+target_include_directories(rtfgo_metrics_json PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(rtfgo_metrics_json PUBLIC rtfgo::eval nlohmann_json::nlohmann_json PRIVATE rtfgo_warnings)
+
 add_executable(rtfgo-replay replay/main.cc)
-target_link_libraries(rtfgo-replay PRIVATE rtfgo::replay nlohmann_json::nlohmann_json rtfgo_warnings)
+target_link_libraries(rtfgo-replay PRIVATE rtfgo::replay rtfgo::metrics_json nlohmann_json::nlohmann_json rtfgo_warnings)
 
 # Plotting (gnuplot PNG) and the experiment runner (rtfgo-experiments).
 add_subdirectory(plot)

@@ -9,4 +9,4 @@ target_link_libraries(rtfgo_stream
   PRIVATE nlohmann_json::nlohmann_json rtfgo_warnings)
 
 add_executable(rtfgo-stream main.cc)
-target_link_libraries(rtfgo-stream PRIVATE rtfgo::stream nlohmann_json::nlohmann_json rtfgo_warnings)
+target_link_libraries(rtfgo-stream PRIVATE rtfgo::stream rtfgo::metrics_json nlohmann_json::nlohmann_json rtfgo_warnings)

@@ -93,9 +93,9 @@ Result<CliOptions> parseArgs(const std::vector<std::string>& args) {
     };
     static const char* const kSwitches[] = {"--help", "-h", "--dds", "--keep-session", "--json", "--quiet", "--resume"};
     static const char* const kValued[] = {
-        "--url",          "--dds-domain", "--token",      "--dataset",         "--gnss",  "--vehicle",    "--config",
-        "--imu-preset",   "--tau",        "--lag",        "--max-propagation", "--speed", "--batch-rate", "--out",
-        "--smoothed-out", "--nmea-out", "--plot",       "--stop-after", "--retry-for"};
+        "--url",          "--dds-domain", "--token", "--dataset",         "--gnss",     "--vehicle",    "--config",
+        "--imu-preset",   "--tau",        "--lag",   "--max-propagation", "--speed",    "--batch-rate", "--out",
+        "--smoothed-out", "--nmea-out",   "--plot",  "--stop-after",      "--retry-for"};
     const auto in = [&a](const auto& list) { return std::find(std::begin(list), std::end(list), a) != std::end(list); };
     if (!in(kSwitches) && !in(kValued)) return Status(StatusCode::kInvalidArgument, "unknown argument '" + a + "' (see --help)");
     if (in(kValued) && !take()) return bad(a, "needs a value");

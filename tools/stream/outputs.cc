@@ -69,9 +69,8 @@ std::string trajectoryGeoJson(const std::vector<Estimate>& estimates, const std:
   return json{{"type", "FeatureCollection"}, {"features", json::array({feature})}}.dump() + "\n";
 }
 
-Status writeTrajectory(const std::string& path, const std::vector<Estimate>& estimates,
-                       const std::string& vehicle_id, const std::string& kind,
-                       std::optional<OutputFormat> forced) {
+Status writeTrajectory(const std::string& path, const std::vector<Estimate>& estimates, const std::string& vehicle_id,
+                       const std::string& kind, std::optional<OutputFormat> forced) {
   Result<OutputFormat> format = forced ? Result<OutputFormat>(*forced) : outputFormatFor(path);
   if (!format.ok()) return format.status();
   switch (format.value()) {
@@ -79,8 +78,7 @@ Status writeTrajectory(const std::string& path, const std::vector<Estimate>& est
       return io::writeRtklibPos(path, estimates, "rtfgo-stream " + vehicle_id + " " + kind);
     case OutputFormat::kCsv:
       return io::writeEstimatesCsv(path, estimates);
-    case OutputFormat::kNmea:
-      return io::writeNmea(path, estimates);
+    case OutputFormat::kNmea: return io::writeNmea(path, estimates);
     case OutputFormat::kGeoJson: {
       std::ofstream out(path, std::ios::binary);
       if (!out) return Status(StatusCode::kIoError, "cannot write '" + path + "'");

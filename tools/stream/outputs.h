@@ -34,8 +34,7 @@ std::string trajectoryGeoJson(const std::vector<Estimate>& estimates, const std:
 // The .pos file starts with "% rtfgo-stream VEHICLE KIND"; kind ("realtime" /
 // "smoothed") also goes into the GeoJSON properties.
 // `format` overrides the extension.
-Status writeTrajectory(const std::string& path, const std::vector<Estimate>& estimates,
-                       const std::string& vehicle_id, const std::string& kind,
-                       std::optional<OutputFormat> format = std::nullopt);
+Status writeTrajectory(const std::string& path, const std::vector<Estimate>& estimates, const std::string& vehicle_id,
+                       const std::string& kind, std::optional<OutputFormat> format = std::nullopt);
 
 }  // namespace rtfgo::stream

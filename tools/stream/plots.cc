@@ -235,9 +235,8 @@ std::vector<NamedFigure> streamFigures(const StreamResult& r, const std::string&
   }
   std::sort(gnss_err.begin(), gnss_err.end());
   const bool gnss_is_truth = !gnss_err.empty() && gnss_err[gnss_err.size() / 2] < kErrorFloorM;
-  err.series.push_back(errorSeries(gnss_is_truth ? "GNSS input (= the truth source: 0 m, drawn at the 1 mm floor)"
-                                                 : "GNSS input",
-                                   e_gn, t0));
+  err.series.push_back(errorSeries(
+      gnss_is_truth ? "GNSS input (= the truth source: 0 m, drawn at the 1 mm floor)" : "GNSS input", e_gn, t0));
   err.series.push_back(errorSeries("real-time", e_rt, t0));
   err.series.push_back(errorSeries("smoothed", e_sm, t0));
   for (const auto& [a, b] : outages) err.shaded.push_back({nsToSeconds(a - t0), nsToSeconds(b - t0)});
@@ -269,7 +268,7 @@ std::vector<NamedFigure> streamFigures(const StreamResult& r, const std::string&
   for (const auto& [name, epochs] : {std::pair{"gnss", &e_gn}, std::pair{"realtime", &e_rt},
                                      std::pair{"smoothed", &e_sm}}) {
     render(plot::errorVsSigmaFigure(title + ": 3D error vs claimed 3D sd (" + name + ")", *epochs),
-               std::string("integrity_") + name + ".png");
+           std::string("integrity_") + name + ".png");
   }
   return figures;
 }

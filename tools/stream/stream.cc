@@ -139,7 +139,7 @@ Status fetchAndWrite(const StreamConfig& c, Client& client, StreamResult* res) {
     }
   }
   for (const std::string& path : c.nmea_outputs) {
-    const Status w = writeTrajectory(path, res->realtime, c.vehicle_id, "realtime", OutputFormat::kNmea);
+    Status w = writeTrajectory(path, res->realtime, c.vehicle_id, "realtime", OutputFormat::kNmea);
     if (!w.ok()) return w;
     res->files_written.push_back(path);
   }
