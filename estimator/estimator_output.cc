@@ -87,7 +87,8 @@ Estimate Estimator::Impl::toEstimate(const NavState& x, const Matrix15d& P, Esti
 void Estimator::Impl::collectOutputs(TimeNs unbridged_after_ns) {
   // Nodes leave in time order, so a node without a fix takes the class of the last
   // fused node released before it.
-  auto release = [&](const std::vector<NodeOutput>& nodes, EstimateKind kind, std::vector<Estimate>* out, int* quality) {
+  auto release = [&](const std::vector<NodeOutput>& nodes, EstimateKind kind, std::vector<Estimate>* out,
+                     int* quality) {
     for (const NodeOutput& n : nodes) {
       Estimate e = toEstimate(n.x, n.P, releasedStatus(n, unbridged_after_ns, options.max_propagation_s), kind);
       if (n.has_fix) *quality = n.fix_quality;
