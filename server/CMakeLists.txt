@@ -36,10 +36,12 @@ else()
   set(redoc_replace "")
   set(RTFGO_NODE_MODULES "" CACHE INTERNAL "npm packages of the /docs page test")
 endif()
+# Switching the option regenerates the embedded bundle (the stamp changes with it).
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/redoc_input.txt CONTENT "${redoc_js}\n")
 add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/redoc_data.cc
   COMMAND ${CMAKE_COMMAND} -DINPUT=${redoc_js} -DOUTPUT=${CMAKE_CURRENT_BINARY_DIR}/redoc_data.cc
     -DFUNCTION=redocBundle ${redoc_replace} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake
-  DEPENDS ${redoc_js} ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake VERBATIM)
+  DEPENDS ${redoc_js} ${CMAKE_CURRENT_BINARY_DIR}/redoc_input.txt ${CMAKE_CURRENT_SOURCE_DIR}/embed_text.cmake VERBATIM)
 
 # DDS through the shared wire layer (proto/CMakeLists.txt: IDL types, QoS, the
 # embedded loopback-only config).
