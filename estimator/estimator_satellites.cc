@@ -254,6 +254,7 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
     const std::optional<Eigen::Matrix3d> epoch_cov = epochPositionCovariance(rows->pseudoranges, p_ant);
     if (epoch_cov) receiver_cov_w_m2 = std::max(1.0, pr_noise_scale.lambda()) * *epoch_cov;
     satellite_vel_cov_scale = rr_noise_scale.scale();
+    last_fix_quality = 5;  // code pseudoranges: RTKLIB's "single" class
     ++fixes_since_start;
     last_accepted_fix_t_ns = epoch.t_ns;
     ++counters.gnss_accepted;

@@ -208,8 +208,9 @@ void FixedLagSmoother::addNode(const NodeInput& input, UpdateSummary* summary) {
   node->id = next_id_++;
   node->t_ns = input.t_ns;
   node->is_gnss_epoch = input.is_gnss_epoch;
-  node->has_fix = input.gnss.has_value() || (input.satellites && !input.satellites->empty());
-  node->fix_quality = input.gnss ? input.gnss->quality : 0;
+  const bool satellites = input.satellites && !input.satellites->empty();
+  node->has_fix = input.gnss.has_value() || satellites;
+  node->fix_quality = input.gnss ? input.gnss->quality : satellites ? 5 : 0;  // pseudoranges: RTKLIB's "single"
   if (input.is_gnss_epoch) ++gnss_epochs_;
   node->gnss_seq = gnss_epochs_;
   NavState x_pred;
