@@ -170,7 +170,7 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
       RangeRateRow r;
       r.p_w_sat_m = pr[i].p_w_sat_m;
       r.v_w_sat_mps = R_w_e * s.v_e_sat_mps;
-      r.y_mps = s.range_rate_mps + s.sat_clock_drift_mps;
+      r.y_mps = s.range_rate_mps - s.sagnac_rate_mps + s.sat_clock_drift_mps;
       r.sigma_mps = s.sigma_rr_mps;
       rr.push_back(r);
       rr_sat.push_back(i);

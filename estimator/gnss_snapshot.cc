@@ -62,7 +62,7 @@ void solveVelocity(const std::vector<gnss::SatelliteMeasurement>& sats, const Ei
     const double w = 1.0 / s.sigma_rr_mps;
     A.block<1, 3>(i, 0) = -u.transpose() * w;
     A(i, 3) = w;
-    b(i) = (s.range_rate_mps + s.sat_clock_drift_mps - u.dot(s.v_e_sat_mps)) * w;
+    b(i) = (s.range_rate_mps - s.sagnac_rate_mps + s.sat_clock_drift_mps - u.dot(s.v_e_sat_mps)) * w;
   }
   const Eigen::Matrix4d N = A.transpose() * A;
   const Eigen::LDLT<Eigen::Matrix4d> ldlt(N);

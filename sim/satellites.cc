@@ -120,6 +120,7 @@ std::vector<SatelliteEpochTruth> simulateSatellites(const SimData& data, const S
       s.sat_clock_m = sat_clock;
       s.sat_clock_drift_mps = orb.clock_drift_mps;
       s.sagnac_m = range - (p_tx - p_r).norm();
+      s.sagnac_rate_mps = kOmegaE * (v_tx.x() * p_r.y() - v_tx.y() * p_r.x()) / kC;
       s.iono_m = iono * (1.0 - o.atmosphere_residual);
       s.tropo_m = tropo * (1.0 - o.atmosphere_residual);
       s.elevation_rad = el;

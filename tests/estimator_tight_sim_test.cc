@@ -53,7 +53,7 @@ TEST(SatelliteSim, MeasurementsMatchTheFactorModelAtTheTruth) {
       pr.push_back(
           {d.frame.fromEcef(s.p_e_sat_m), correctedPseudorange(s), s.sigma_pr_m, static_cast<int>(s.sat.system)});
       rr.push_back({d.frame.fromEcef(s.p_e_sat_m), d.frame.R_w_e() * s.v_e_sat_mps,
-                    s.range_rate_mps + s.sat_clock_drift_mps, s.sigma_rr_mps});
+                    s.range_rate_mps - s.sagnac_rate_mps + s.sat_clock_drift_mps, s.sigma_rr_mps});
     }
     // The body rate at the epoch for the lever-arm velocity term.
     const TimeNs dt = 1'000'000;

@@ -5,7 +5,7 @@
 // receive epoch with everything the receiver-side model needs already evaluated:
 //
 //   ρ = |p_e_sat − p_e_ant| + sagnac_m + c·dt_rx(sys) − sat_clock_m + iono_m + tropo_m + ε
-//   ρ̇ = −λ·D = u·(v_e_sat − v_e_ant) + c·ḋt_rx − sat_clock_drift_mps + ε̇
+//   ρ̇ = −λ·D = u·(v_e_sat − v_e_ant) + sagnac_rate_mps + c·ḋt_rx − sat_clock_drift_mps + ε̇
 //
 // (u = unit vector receiver→satellite; IS-GPS-200 §20.3.3.3.3, RTKLIB manual E.6.)
 // The satellite state is evaluated at the signal's transmit time in the ECEF frame of
