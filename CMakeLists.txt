@@ -84,3 +84,6 @@ endif()
 if(RTFGO_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+
+# cmake --install (server, tools, configs, systemd unit) and the Debian packages.
+include(cmake/install.cmake)

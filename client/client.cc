@@ -34,6 +34,24 @@ bool parseDdsUrl(const std::string& url, int* domain) {
   *domain = std::stoi(rest);
   return *domain <= 232;
 }
+
+// A fix's covariance has no default (rtfgo/types.h): refuse an unset one here,
+// before a sequence number is taken or anything is sent, on every transport.
+Status checkCovariances(const std::vector<GnssFix>& fixes) {
+  for (std::size_t i = 0; i < fixes.size(); ++i) {
+    const GnssFix& f = fixes[i];
+    const std::string at = "client: gnss[" + std::to_string(i) + "].";
+    if (!f.hasCovariance()) {
+      return Status(StatusCode::kInvalidArgument,
+                    at + "cov_enu_m2 not set or non-finite: a GnssFix has no default covariance (set it from the "
+                         "receiver's sigmas, m^2)");
+    }
+    if (f.has_velocity && !f.cov_v_enu_m2ps2.allFinite()) {
+      return Status(StatusCode::kInvalidArgument, at + "cov_v_enu_m2ps2 not set or non-finite (has_velocity is true)");
+    }
+  }
+  return Status::Ok();
+}
 }  // namespace
 
 // Shared by the Client and its threads: a thread running a callback keeps the
@@ -293,6 +311,7 @@ Result<IngestReply> Client::sendImu(const std::string& vehicle_id, const std::ve
 
 Result<IngestReply> Client::sendGnss(const std::string& vehicle_id, const std::vector<GnssFix>& fixes) {
   if (Status s = impl_->usable(); !s.ok()) return s;
+  if (Status s = checkCovariances(fixes); !s.ok()) return s;
   return impl_->transport().ingest(vehicle_id, Route::kGnss, [&] { return impl_->nextSeq(vehicle_id); }, {}, fixes,
                                    false);
 }
@@ -300,6 +319,7 @@ Result<IngestReply> Client::sendGnss(const std::string& vehicle_id, const std::v
 Result<IngestReply> Client::sendMeasurements(const std::string& vehicle_id, const std::vector<ImuSample>& imu,
                                              const std::vector<GnssFix>& gnss, bool end_of_stream) {
   if (Status s = impl_->usable(); !s.ok()) return s;
+  if (Status s = checkCovariances(gnss); !s.ok()) return s;
   return impl_->transport().ingest(vehicle_id, Route::kMixed, [&] { return impl_->nextSeq(vehicle_id); }, imu, gnss,
                                    end_of_stream);
 }

@@ -201,11 +201,18 @@ rtfgo_dds_SessionRequest DdsTransport::request(const char* op, const std::string
   return q;
 }
 
-Result<std::unique_ptr<Transport>> makeDdsTransport(int domain, const ClientOptions& options,
-                                                    std::unique_ptr<Transport> http) {
-  auto t = std::make_unique<DdsTransport>(options, std::move(http));
-  if (Status s = t->open(domain); !s.ok()) return s;
-  return std::unique_ptr<Transport>(std::move(t));
-}
-
 }  // namespace rtfgo::client_internal
+
+// The plugin's entry point (client/transport.h: kDdsPluginEntry), looked up by
+// name with dlsym, hence C linkage.
+extern "C" __attribute__((visibility("default"))) rtfgo::client_internal::Transport*
+rtfgo_client_dds_make_transport_v1(int domain, const rtfgo::ClientOptions* options,
+                                   rtfgo::client_internal::Transport* http, rtfgo::Status* error) {
+  using rtfgo::client_internal::DdsTransport;
+  auto t = std::make_unique<DdsTransport>(*options, std::unique_ptr<rtfgo::client_internal::Transport>(http));
+  if (rtfgo::Status s = t->open(domain); !s.ok()) {
+    *error = s;
+    return nullptr;
+  }
+  return t.release();
+}

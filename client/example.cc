@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
         fix.t_ns = imu.t_ns;
         fix.lat_deg = 22.3;
         fix.lon_deg = 114.2 + 5.0 * 0.01 * i / 102'900.0;  // ~102.9 km per degree of longitude here
-        fix.cov_enu_m2 *= 0.01;
+        fix.cov_enu_m2 = Eigen::Vector3d(0.01, 0.01, 0.04).asDiagonal();  // E, N, U variances, m^2 (required)
         sender.addGnss(fix);
       }
     }

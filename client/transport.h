@@ -58,8 +58,17 @@ class Transport {
 // call returns kInvalidArgument.
 std::unique_ptr<Transport> makeHttpTransport(const std::string& url, const ClientOptions& options);
 // Joins DDS domain `domain` with the options' network config (loopback only by
-// default); http (may be null) serves trajectoryText().
+// default); http (may be null) serves trajectoryText(). The DDS transport is a
+// plugin (client/dds_loader.cc): an HTTP-only program never loads Cyclone DDS.
 Result<std::unique_ptr<Transport>> makeDdsTransport(int domain, const ClientOptions& options,
                                                     std::unique_ptr<Transport> http);
+
+// The plugin: librtfgo_client_dds.so in the directory rtfgo/ beside
+// librtfgo_client.so, built from the same sources (same version), exporting
+// kDdsPluginEntry of type DdsPluginEntry (client/dds_transport.cc). It takes
+// ownership of `http`; on failure it returns null and sets *error.
+constexpr const char* kDdsPluginFile = "librtfgo_client_dds.so";
+constexpr const char* kDdsPluginEntry = "rtfgo_client_dds_make_transport_v1";
+using DdsPluginEntry = Transport* (*)(int domain, const ClientOptions* options, Transport* http, Status* error);
 
 }  // namespace rtfgo::client_internal

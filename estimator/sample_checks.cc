@@ -26,6 +26,10 @@ Status checkImuSample(const ImuSample& s, bool has_previous, TimeNs previous_t_n
 }
 
 Status checkGnssFix(const GnssFix& fix, bool has_previous, TimeNs previous_t_ns) {
+  if (!fix.hasCovariance()) {
+    return Status(StatusCode::kInvalidArgument,
+                  "GNSS fix without a position covariance (cov_enu_m2 not set or non-finite; it has no default)");
+  }
   const bool finite = std::isfinite(fix.lat_deg) && std::isfinite(fix.lon_deg) && std::isfinite(fix.h_m) &&
                       fix.cov_enu_m2.allFinite();
   if (!finite || std::abs(fix.lat_deg) > 90.0 || std::abs(fix.lon_deg) > 360.0 || std::abs(fix.h_m) > 1e5) {
@@ -37,7 +41,7 @@ Status checkGnssFix(const GnssFix& fix, bool has_previous, TimeNs previous_t_ns)
     return Status(StatusCode::kInvalidArgument, "GNSS covariance not symmetric positive definite (sigma <= 0?)");
   }
   if (fix.has_velocity && (!fix.v_enu_mps.allFinite() || !fix.cov_v_enu_m2ps2.allFinite())) {
-    return Status(StatusCode::kInvalidArgument, "GNSS velocity non-finite");
+    return Status(StatusCode::kInvalidArgument, "GNSS velocity or its covariance (cov_v_enu_m2ps2) non-finite or not set");
   }
   if (has_previous && fix.t_ns <= previous_t_ns) {
     return Status(StatusCode::kOutOfOrder, fix.t_ns == previous_t_ns ? "duplicate GNSS timestamp"

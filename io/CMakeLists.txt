@@ -16,9 +16,24 @@ endforeach()
 string(APPEND preset_cc "  };\n  return texts;\n}\n\n}  // namespace rtfgo::io\n")
 file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/imu_presets_data.cc CONTENT "${preset_cc}" @ONLY)
 
-add_library(rtfgo_io ${RTFGO_IO_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/imu_presets_data.cc)
+# rtfgo_io_formats: the readers of the input formats (IMU CSV, RTKLIB .pos,
+# NMEA) and EstimatorOptions <-> JSON, whose headers are public
+# (include/rtfgo/io/). They need only the public types, nlohmann_json and the
+# options table (rtfgo::common): an OBJECT library compiled once, PIC, whose
+# objects go into rtfgo_io here and into the installed shared rtfgo_client_io
+# (client/CMakeLists.txt, rtfgo::io of the installed package).
+set(RTFGO_IO_FORMAT_SOURCES csv_util.cc gps_time.cc imu_csv.cc rtklib_pos.cc nmea_sentence.cc nmea.cc gnss_file.cc
+  config_json.cc imu_presets.cc)
+list(TRANSFORM RTFGO_IO_FORMAT_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+list(REMOVE_ITEM RTFGO_IO_SOURCES ${RTFGO_IO_FORMAT_SOURCES})
+add_library(rtfgo_io_formats OBJECT ${RTFGO_IO_FORMAT_SOURCES} ${CMAKE_CURRENT_BINARY_DIR}/imu_presets_data.cc)
+target_include_directories(rtfgo_io_formats PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(rtfgo_io_formats PUBLIC Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json rtfgo_warnings)
+set_target_properties(rtfgo_io_formats PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+add_library(rtfgo_io ${RTFGO_IO_SOURCES})
 add_library(rtfgo::io ALIAS rtfgo_io)
 target_include_directories(rtfgo_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_io
   PUBLIC rtfgo::estimator
-  PRIVATE nlohmann_json::nlohmann_json PkgConfig::GEOGRAPHICLIB rtfgo_warnings)
+  PRIVATE rtfgo_io_formats nlohmann_json::nlohmann_json PkgConfig::GEOGRAPHICLIB rtfgo_warnings)

@@ -1,4 +1,4 @@
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 
 #include <cmath>
 #include <limits>

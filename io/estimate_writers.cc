@@ -8,7 +8,7 @@
 
 #include "io/csv_util.h"
 #include "io/gps_time.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 
 namespace rtfgo::io {
 

@@ -1,8 +1,8 @@
-#include "io/gnss_file.h"
+#include "rtfgo/io/gnss_file.h"
 
 #include "io/csv_util.h"
-#include "io/nmea.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/nmea.h"
+#include "rtfgo/io/rtklib_pos.h"
 
 namespace rtfgo::io {
 

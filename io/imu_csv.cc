@@ -1,4 +1,4 @@
-#include "io/imu_csv.h"
+#include "rtfgo/io/imu_csv.h"
 
 #include <array>
 #include <cmath>

@@ -4,7 +4,7 @@
 #include <map>
 #include <optional>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "io/imu_presets_data.h"
 
 namespace rtfgo::io {

@@ -1,4 +1,4 @@
-#include "io/nmea.h"
+#include "rtfgo/io/nmea.h"
 
 #include <algorithm>
 #include <cmath>

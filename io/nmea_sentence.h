@@ -1,5 +1,5 @@
 // NMEA 0183 sentence framing, checksum and field decoding (one sentence at a
-// time; epoch assembly is in io/nmea.h). Any talker ID is accepted (GP, GN,
+// time; epoch assembly is in rtfgo/io/nmea.h). Any talker ID is accepted (GP, GN,
 // GL, GA, BD, ...). Decoded: GGA, RMC, GST, ZDA and u-blox PUBX,00.
 //
 // Field references: NMEA 0183 v4.10; u-blox 8 / M8 receiver description,

@@ -1,4 +1,4 @@
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 
 #include <Eigen/Cholesky>
 #include <algorithm>

@@ -5,7 +5,7 @@
 // velocity columns optional. Attitude angles are passed through unchanged
 // (their convention is DatasetInfo::truth_attitude_convention).
 //
-// Policy as readImuCsv (io/imu_csv.h): no file -> kIoError; empty or no
+// Policy as readImuCsv (rtfgo/io/imu_csv.h): no file -> kIoError; empty or no
 // header -> kParseError; no valid row -> kParseError; per row, a malformed or
 // empty t/lat/lon/h, out-of-range position, duplicate or backwards time ->
 // row skipped with a warning. A malformed attitude/velocity cell, or only some
@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "io/read_report.h"
+#include "rtfgo/io/read_report.h"
 #include "rtfgo/status.h"
 #include "rtfgo/time.h"
 

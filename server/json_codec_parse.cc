@@ -139,6 +139,9 @@ bool parseGnss(const json& j, const std::string& at, GnssFix* f, ServiceError* e
       if (!getVector3(wrap, "row", p + "cov_enu_m2[" + std::to_string(r) + "]", &row, err)) return false;
       f->cov_enu_m2.row(static_cast<Eigen::Index>(r)) = row.transpose();
     }
+  } else if (!j.contains("sd_enu_m")) {
+    *err = bad(p + "cov_enu_m2", "missing field: a fix needs its position covariance, cov_enu_m2 (m^2) or sd_enu_m (m)");
+    return false;
   } else {
     Eigen::Vector3d sd;
     if (!getVector3(j, "sd_enu_m", p, &sd, err)) return false;

@@ -26,8 +26,10 @@ const char* kHelp = R"(rtfgo-server - GNSS/IMU fixed-lag smoother sessions (one 
 Usage: rtfgo-server [--config FILE] [--http-port N] [--dds on|off] [--<field> VALUE ...]
 
 Each vehicle streams IMU and GNSS batches (HTTP POST /v1/sessions/{id}/imu|gnss|
-measurements, or the DDS topics of proto/rtfgo.idl) and reads back its current
-and smoothed estimates with latency metadata. Contract: proto/openapi.json.
+measurements, or the rtfgo DDS topics) and reads back its current and smoothed
+estimates with latency metadata. The HTTP API, the DDS topics and every config
+field are documented in docs/server.md of the rtfgo sources; the packaged config
+is /etc/rtfgo/server.json (a copy: /usr/share/rtfgo/server.json).
 
 Options:
   --config FILE       server config JSON (default: built-in defaults; see
@@ -75,8 +77,26 @@ Endpoints: /healthz, /readyz, /metrics (Prometheus), /v1/sessions[/{id}[/imu|
 Logs: one JSON object per line on stderr (with vehicle_id where relevant).
 Signals: SIGTERM/SIGINT stop accepting, finish in-flight requests, flush every
 session, exit 0.
-Exit codes: 0 clean shutdown, 2 bad command line or config, 1 cannot serve.
+Exit codes: 0 clean shutdown (SIGTERM/SIGINT), or --help / --print-config /
+--check-config done; 1 cannot serve (a listener, the session store or the DDS
+domain could not be opened); 2 bad command line or invalid config.
+
+Every config field is also a flag --<field> VALUE; their built-in defaults
+(units in the names: _s seconds, _bytes bytes; counts otherwise):
 )";
+
+// The help's last section: "  --http-read-timeout-s 5.0" per config field, from
+// the defaults themselves (serverConfigToJson), so that it cannot drift.
+void printFieldDefaults() {
+  const nlohmann::json defaults = nlohmann::json::parse(rtfgo::server::serverConfigToJson(ServerConfig{}, false));
+  for (const auto& [key, value] : defaults.items()) {
+    if (key.empty() || key[0] == '_') continue;
+    std::string flag = key;
+    for (char& c : flag) c = c == '_' ? '-' : c;
+    const std::string shown = value.is_string() && value.get<std::string>().empty() ? "\"\"" : value.dump();
+    std::printf("  --%-30s %s\n", flag.c_str(), shown.c_str());
+  }
+}
 
 int usageError(const std::string& msg) {
   std::fprintf(stderr, "rtfgo-server: %s (see --help)\n", msg.c_str());
@@ -114,6 +134,7 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "-h" || args[i] == "--help") {
       std::fputs(kHelp, stdout);
+      printFieldDefaults();
       return 0;
     }
     if (args[i] == "--config") {

@@ -7,7 +7,7 @@
 #include <variant>
 #include <vector>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "server/postgres_pool.h"
 
 namespace rtfgo::server {

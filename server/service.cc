@@ -10,7 +10,7 @@
 #include <future>
 #include <limits>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "server/clock.h"
 
 namespace rtfgo::server {

@@ -8,7 +8,7 @@
 #include <chrono>
 #include <thread>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/buffered_sender.h"
 #include "rtfgo/client.h"
 #include "server/test_http_server.h"

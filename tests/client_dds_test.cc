@@ -21,7 +21,7 @@
 
 #include "tests/support/wait.h"
 #include "tests/support/netns.h"
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "proto/dds_wire.h"
 #include "rtfgo/client.h"
 #include "server/dds_adapter.h"

@@ -18,7 +18,7 @@
 #include <map>
 #include <thread>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/client.h"
 #include "server/test_http_server.h"
 #include "server/http_server.h"
@@ -130,6 +130,34 @@ TEST(ClientHttp, ServerErrorsComeBackAsStatusWithTheServersMessage) {
 
   Client malformed("127.0.0.1:80");
   EXPECT_EQ(malformed.createSession("z").code(), StatusCode::kInvalidArgument);
+}
+
+// A GnssFix has no default covariance: one left unset is refused by the client
+// before anything is sent (no sequence number used, nothing applied), with the
+// field named, over any transport.
+TEST(ClientHttp, AFixWithoutCovarianceIsRefusedBeforeSending) {
+  ServerFixture f;
+  Client c(f.url(), fastRetries());
+  ASSERT_TRUE(c.createSession("v").ok());
+  const sim::SimData d = sim::simulate(st::urbanSim(3, 2.0));
+  GnssFix unset;
+  unset.t_ns = d.gnss.front().t_ns;
+  unset.lat_deg = d.gnss.front().lat_deg;
+  unset.lon_deg = d.gnss.front().lon_deg;
+  unset.h_m = d.gnss.front().h_m;
+  Result<IngestReply> g = c.sendGnss("v", {d.gnss.front(), unset});
+  ASSERT_FALSE(g.ok());
+  EXPECT_EQ(g.status().code(), StatusCode::kInvalidArgument) << g.status().toString();
+  EXPECT_NE(g.status().message().find("gnss[1].cov_enu_m2"), std::string::npos) << g.status().message();
+  EXPECT_NE(g.status().message().find("not set"), std::string::npos) << g.status().message();
+  const std::vector<ImuSample> imu(d.imu.begin(), d.imu.begin() + 5);
+  EXPECT_EQ(c.sendMeasurements("v", imu, {unset}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(f.session("v")["gnss_accepted"], 0);
+  EXPECT_EQ(f.session("v")["imu_accepted"], 0);
+  EXPECT_EQ(f.session("v")["last_seq"], 0);
+  Result<IngestReply> ok = c.sendGnss("v", {d.gnss.front()});  // the next batch is seq 1
+  ASSERT_TRUE(ok.ok()) << ok.status().toString();
+  EXPECT_EQ(ok->seq, 1u);
 }
 
 // Sends d in 10-sample mixed batches through c, then finishes; counts failures.

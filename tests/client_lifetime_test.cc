@@ -13,7 +13,7 @@
 #include <atomic>
 #include <cstdlib>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/client.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"

@@ -21,7 +21,7 @@
 #include <thread>
 #include <vector>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/client.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"

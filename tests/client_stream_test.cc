@@ -15,7 +15,7 @@
 #include <unistd.h>
 
 #include "tests/support/test_files.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 #include "server/http_server.h"
 #include "server/service.h"
 #include "server/test_http_server.h"

@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "tests/support/wait.h"
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/client.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"

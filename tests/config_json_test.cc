@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "tests/support/test_files.h"
 
 namespace rtfgo::io {

@@ -71,10 +71,16 @@ TEST(EstimatorInput, BadSamplesGetClearErrors) {
   f = d.gnss[0];
   f.cov_enu_m2(0, 0) = -1.0;
   EXPECT_EQ(e.addGnss(f).status().code(), StatusCode::kInvalidArgument);
+  // No default covariance: a fix whose covariance was never set is refused, by name.
+  f = d.gnss[0];
+  f.cov_enu_m2 = GnssFix{}.cov_enu_m2;
+  const Status unset = e.addGnss(f).status();
+  EXPECT_EQ(unset.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(unset.message().find("cov_enu_m2 not set"), std::string::npos) << unset.message();
   ASSERT_TRUE(e.addGnss(d.gnss[0]).ok());
   EXPECT_EQ(e.addGnss(d.gnss[0]).status().code(), StatusCode::kOutOfOrder);
   EXPECT_EQ(e.counters().imu_rejected, 4);
-  EXPECT_EQ(e.counters().gnss_rejected_input, 4);
+  EXPECT_EQ(e.counters().gnss_rejected_input, 5);
 }
 
 TEST(EstimatorInput, BadSamplesChangeNothing) {

@@ -14,7 +14,7 @@
 #include "eval/metrics.h"
 #include "eval/table.h"
 #include "io/dataset.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 #include "io/truth_csv.h"
 
 namespace rtfgo::eval {

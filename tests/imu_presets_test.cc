@@ -9,7 +9,7 @@
 #include <sstream>
 #include <string>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "tests/support/test_files.h"
 
 namespace rtfgo::io {

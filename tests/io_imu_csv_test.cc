@@ -7,7 +7,7 @@
 
 #include "io/csv_util.h"
 #include "io/dataset.h"
-#include "io/imu_csv.h"
+#include "rtfgo/io/imu_csv.h"
 #include "tests/support/test_files.h"
 
 namespace rtfgo::io {

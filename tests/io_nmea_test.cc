@@ -7,9 +7,9 @@
 #include <cstdio>
 #include <string>
 
-#include "io/gnss_file.h"
+#include "rtfgo/io/gnss_file.h"
 #include "io/gps_time.h"
-#include "io/nmea.h"
+#include "rtfgo/io/nmea.h"
 #include "io/nmea_sentence.h"
 #include "tests/support/test_files.h"
 

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "io/gps_time.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 #include "tests/support/test_files.h"
 
 namespace rtfgo::io {

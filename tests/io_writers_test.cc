@@ -13,7 +13,7 @@
 
 #include "io/csv_util.h"
 #include "io/estimate_writers.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 #include "tests/support/test_files.h"
 
 namespace rtfgo::io {

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/options_registry.h"
 #include "tests/support/test_files.h"
 

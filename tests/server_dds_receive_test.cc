@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "proto/dds_wire.h"
 #include "server/dds_adapter.h"
 #include "server/server_config.h"

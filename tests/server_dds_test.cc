@@ -21,7 +21,7 @@
 #include <map>
 #include <thread>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo.h"
 #include "server/dds_adapter.h"
 #include "server/http_server.h"

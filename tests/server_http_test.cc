@@ -17,9 +17,9 @@
 #include <future>
 #include <thread>
 
-#include "io/config_json.h"
-#include "io/gnss_file.h"
-#include "io/imu_csv.h"
+#include "rtfgo/io/config_json.h"
+#include "rtfgo/io/gnss_file.h"
+#include "rtfgo/io/imu_csv.h"
 #include "server/http_server.h"
 #include "server/json_codec.h"
 #include "server/test_http_server.h"
@@ -177,6 +177,11 @@ TEST(ServerHttp, IngestErrorsAndRetry) {
                                               "sd_enu_m": [1, 0, 1]}]})",
                      "application/json"),
               422, "invalid_value", "gnss[0].sd_enu_m");
+  // A fix without any covariance (neither cov_enu_m2 nor sd_enu_m) is refused, naming both.
+  expectError(c.Post("/v1/sessions/v/gnss",
+                     R"({"seq": 2, "fixes": [{"t_ns": 5, "lat_deg": 22, "lon_deg": 114, "h_m": 3}]})",
+                     "application/json"),
+              400, "bad_request", "gnss[0].cov_enu_m2");
   expectError(c.Get("/v1/sessions/v/estimate?t=1e300"), 422, "invalid_value", "t");
   expectError(c.Get("/v1/sessions/v/estimate?t=abc"), 400, "bad_request", "t");
   // 413: too many samples, and a body over max_payload_bytes

@@ -28,7 +28,7 @@
 #include <string>
 #include <thread>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "server/http_server.h"
 #include "server/postgres_store.h"
 #include "server/service.h"

@@ -13,7 +13,7 @@
 #include <thread>
 #include <cstdlib>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "server/service.h"
 #include "server/test_support.h"
 #include "tests/support/wait.h"

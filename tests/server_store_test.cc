@@ -21,7 +21,7 @@
 #include <string>
 #include <thread>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "server/batch_codec.h"
 #include "server/log.h"
 #include "server/service.h"
@@ -109,7 +109,8 @@ IngestBatch sampleBatch(std::uint64_t seq) {
   f.lat_deg = 22.3 + 1e-9;
   f.lon_deg = 114.2;
   f.h_m = 5.5;
-  f.cov_enu_m2 *= 0.01;
+  f.cov_enu_m2 = Eigen::Matrix3d::Identity() * 0.01;
+  f.cov_v_enu_m2ps2 = Eigen::Matrix3d::Identity() * 0.04;
   f.quality = 1;
   f.num_sats = 17;
   f.has_velocity = true;

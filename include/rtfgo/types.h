@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -35,13 +36,19 @@ struct GnssFix {
   double lon_deg = 0.0;   // WGS84 longitude, deg
   double h_m = 0.0;       // ellipsoidal height, m
   // Position covariance in the local ENU frame at the fix, m^2 (from sdn/sde/sdu
-  // and the cross terms). Must be symmetric positive definite.
-  Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Identity();
+  // and the cross terms). Must be symmetric positive definite. No default: it is
+  // NaN until set (hasCovariance()), and a fix without one is refused by the
+  // client, the server and the estimator, never weighted as if it were 1 m.
+  Eigen::Matrix3d cov_enu_m2 = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
   int quality = 0;        // RTKLIB Q: 1 fix, 2 float, 3 sbas, 4 dgps, 5 single, 6 ppp
   int num_sats = 0;       // satellites used
   bool has_velocity = false;
   Eigen::Vector3d v_enu_mps = Eigen::Vector3d::Zero();         // ENU velocity, m/s
-  Eigen::Matrix3d cov_v_enu_m2ps2 = Eigen::Matrix3d::Identity(); // (m/s)^2
+  Eigen::Matrix3d cov_v_enu_m2ps2 =  // (m/s)^2; needed with has_velocity, NaN until set
+      Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+
+  // The position covariance was set (every entry finite; validity is checked on ingest).
+  bool hasCovariance() const { return cov_enu_m2.allFinite(); }
 };
 
 enum class EstimateStatus {

@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <string>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "tests/fuzz/invariants.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

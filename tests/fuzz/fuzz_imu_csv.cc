@@ -3,7 +3,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "io/imu_csv.h"
+#include "rtfgo/io/imu_csv.h"
 #include "tests/fuzz/fuzz_file.h"
 #include "tests/fuzz/invariants.h"
 

@@ -3,8 +3,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "io/gnss_file.h"
-#include "io/nmea.h"
+#include "rtfgo/io/gnss_file.h"
+#include "rtfgo/io/nmea.h"
 #include "tests/fuzz/fuzz_file.h"
 #include "tests/fuzz/invariants.h"
 

@@ -2,7 +2,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 #include "tests/fuzz/fuzz_file.h"
 #include "tests/fuzz/invariants.h"
 

@@ -10,7 +10,7 @@
 #include <cstdlib>
 #include <vector>
 
-#include "io/read_report.h"
+#include "rtfgo/io/read_report.h"
 #include "rtfgo/types.h"
 
 namespace rtfgo::fuzz {

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "eval/allan.h"
-#include "io/imu_csv.h"
+#include "rtfgo/io/imu_csv.h"
 
 namespace {
 
@@ -23,7 +23,12 @@ the -1/2 slope, bias instability B = floor / 0.664 and where it sits, rate rando
 walk K on the +1/2 slope. It ends with an "imu_datasheet" block (the mean of the
 axes) for the estimator config; see config/README.md for how to use it.
 
-  --json   print the curves and coefficients as one JSON object
+  IMU.csv  the static log (required)
+  --json   print the curves and coefficients as one JSON object (default: a table)
+  --help   this text
+
+Exit codes: 0 done (or --help); 1 the log cannot be read or is too short for a
+curve; 2 bad command line.
 )";
 
 double mean3(const rtfgo::eval::AllanCoefficients* c, double rtfgo::eval::AllanCoefficients::*field) {

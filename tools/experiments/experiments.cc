@@ -6,8 +6,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "io/config_json.h"
-#include "io/gnss_file.h"
+#include "rtfgo/io/config_json.h"
+#include "rtfgo/io/gnss_file.h"
 
 namespace rtfgo::experiments {
 namespace {

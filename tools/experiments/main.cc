@@ -30,6 +30,9 @@ sweep, ablations).
   --no-figures           tables only
   --quiet                no progress lines
   --help                 this text
+
+Exit codes: 0 every run done and the folder written (or --help); 1 a dataset,
+a config or the results folder failed (the message names it); 2 bad command line.
 )";
 
 }  // namespace

@@ -16,7 +16,7 @@
 #include <queue>
 #include <thread>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "server/json_codec.h"
 #include "tools/load/drivers.h"
 

@@ -14,7 +14,7 @@
 #include <memory>
 #include <optional>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "proto/dds_wire.h"
 #include "server/dds_adapter.h"
 #include "server/http_server.h"

@@ -60,6 +60,13 @@ const char* kUsage = R"(rtfgo-load: N concurrent vehicles streaming to rtfgo-ser
   --metrics-out FILE      spawned server's /metrics text at the end
   --data-dir DIR          spawned server's session store (default: memory only)
   --store-synchronous full|normal   its fsync policy (default full)
+  --help                  this text
+
+Defaults in parentheses; rates in Hz, durations and times in s (S), latencies in ms.
+Exit codes: 0 every sample acknowledged and no request failed (--ramp: a session
+count met the target; or --help); 1 errors or lost samples (counted in the report),
+or --ramp found none; 2 bad command line, or the run could not start (the message
+says why); 3 --require-netns without a permitted private network namespace.
 )";
 
 bool number(const char* s, double* out) {

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <chrono>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/estimator.h"
 #include "server/service.h"
 #include "tools/load/load.h"

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "io/dataset.h"
-#include "io/gnss_file.h"
-#include "io/imu_csv.h"
+#include "rtfgo/io/gnss_file.h"
+#include "rtfgo/io/imu_csv.h"
 #include "server/test_support.h"
 #include "sim/simulator.h"
 

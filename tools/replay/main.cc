@@ -42,6 +42,9 @@ truth.csv, dataset.json) and, with truth present, prints per segment: availabili
   --json                 print one JSON object (metrics, timing) instead of tables
   --quiet                do not print the options at start-up
   --help                 this text
+
+Exit codes: 0 replayed (or --help); 1 the dataset, the config or an output file
+failed (the message names it); 2 bad command line.
 )";
 
 bool parseDouble(const std::string& s, double* out) {

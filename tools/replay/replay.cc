@@ -6,9 +6,9 @@
 #include <optional>
 #include <cmath>
 
-#include "io/config_json.h"
-#include "io/gnss_file.h"
-#include "io/imu_csv.h"
+#include "rtfgo/io/config_json.h"
+#include "rtfgo/io/gnss_file.h"
+#include "rtfgo/io/imu_csv.h"
 #include "io/imu_presets.h"
 #include "io/truth_csv.h"
 

@@ -7,6 +7,8 @@ target_include_directories(rtfgo_stream PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rtfgo_stream
   PUBLIC rtfgo::client rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::plot
   PRIVATE nlohmann_json::nlohmann_json rtfgo_warnings)
+# --dds loads the client's DDS plugin: build it with every program of this library.
+add_dependencies(rtfgo_stream rtfgo_client_dds)
 
 add_executable(rtfgo-stream main.cc)
 target_link_libraries(rtfgo-stream PRIVATE rtfgo::stream nlohmann_json::nlohmann_json rtfgo_warnings)

@@ -75,6 +75,10 @@ Outputs (format by extension: .pos RTKLIB, .csv with covariance/status/latency,
   --quiet                no progress display (default: a live bar on a terminal,
                          a line every 10 % otherwise)
   --help                 this text
+
+Exit codes: 0 streamed (or --stop-after reached, or --help); 1 the server, the
+data or an output failed (the message says which; the session is deleted unless
+--keep-session, or left open after --stop-after); 2 bad command line.
 )";
 }
 

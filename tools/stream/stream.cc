@@ -5,10 +5,10 @@
 #include <thread>
 #include <tuple>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "io/dataset.h"
-#include "io/gnss_file.h"
-#include "io/imu_csv.h"
+#include "rtfgo/io/gnss_file.h"
+#include "rtfgo/io/imu_csv.h"
 #include "io/imu_presets.h"
 #include "io/truth_csv.h"
 #include "tools/stream/outputs.h"

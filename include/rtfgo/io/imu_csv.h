@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "io/read_report.h"
+#include "rtfgo/io/read_report.h"
 #include "rtfgo/status.h"
 #include "rtfgo/types.h"
 

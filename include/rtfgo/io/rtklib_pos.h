@@ -31,7 +31,7 @@
 #include <string>
 #include <vector>
 
-#include "io/read_report.h"
+#include "rtfgo/io/read_report.h"
 #include "rtfgo/status.h"
 #include "rtfgo/types.h"
 
