@@ -32,9 +32,9 @@ Result<DdsPluginEntry> loadPlugin() {
     handle = dlopen(kDdsPluginFile, RTLD_NOW | RTLD_LOCAL);
   }
   if (handle == nullptr) {
-    return Status(StatusCode::kFailedPrecondition,
-                  std::string("client: the DDS transport is not installed (") + kDdsPluginFile +
-                      ", Debian package librtfgo-client-dds): " + why);
+    return Status(StatusCode::kFailedPrecondition, std::string("client: the DDS transport is not installed (") +
+                                                       kDdsPluginFile +
+                                                       ", Debian package librtfgo-client-dds): " + why);
   }
   void* entry = dlsym(handle, kDdsPluginEntry);
   if (entry == nullptr) {

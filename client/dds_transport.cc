@@ -205,9 +205,8 @@ rtfgo_dds_SessionRequest DdsTransport::request(const char* op, const std::string
 
 // The plugin's entry point (client/transport.h: kDdsPluginEntry), looked up by
 // name with dlsym, hence C linkage.
-extern "C" __attribute__((visibility("default"))) rtfgo::client_internal::Transport*
-rtfgo_client_dds_make_transport_v1(int domain, const rtfgo::ClientOptions* options,
-                                   rtfgo::client_internal::Transport* http, rtfgo::Status* error) {
+extern "C" __attribute__((visibility("default"))) rtfgo::client_internal::Transport* rtfgo_client_dds_make_transport_v1(
+    int domain, const rtfgo::ClientOptions* options, rtfgo::client_internal::Transport* http, rtfgo::Status* error) {
   using rtfgo::client_internal::DdsTransport;
   auto t = std::make_unique<DdsTransport>(*options, std::unique_ptr<rtfgo::client_internal::Transport>(http));
   if (rtfgo::Status s = t->open(domain); !s.ok()) {

@@ -55,6 +55,11 @@ set(CPACK_COMPONENTS_ALL server client client_dds client_dev)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 # Depends from the ELF NEEDED entries (dpkg-shlibdeps), plus the ones below.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+# Our own shared libraries are in another of these packages: dpkg-shlibdeps finds
+# them in the build tree (-l) and the version lock below is their dependency.
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS ${PROJECT_BINARY_DIR}/client)
+# librtfgo-client ships a shlibs file, so that other packages' dpkg-shlibdeps find it.
+set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS ON)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_SERVER_PACKAGE_NAME rtfgo)
 set(CPACK_DEBIAN_CLIENT_PACKAGE_NAME librtfgo-client)
@@ -69,6 +74,7 @@ set(CPACK_COMPONENT_CLIENT_DESCRIPTION "C++ client library of rtfgo-server (HTTP
 set(CPACK_COMPONENT_CLIENT_DDS_DESCRIPTION "DDS transport of the rtfgo client (Cyclone DDS), loaded by dds:// clients")
 set(CPACK_COMPONENT_CLIENT_DEV_DESCRIPTION "headers and CMake package (find_package(rtfgo)) of the rtfgo client")
 # Our own packages, version-locked (the DDS plugin and the client are one build).
+set(CPACK_DEBIAN_ENABLE_COMPONENT_DEPENDS ON)
 set(CPACK_COMPONENT_SERVER_DEPENDS client client_dds)
 set(CPACK_COMPONENT_CLIENT_DDS_DEPENDS client)
 set(CPACK_COMPONENT_CLIENT_DEV_DEPENDS client)

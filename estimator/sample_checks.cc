@@ -41,7 +41,8 @@ Status checkGnssFix(const GnssFix& fix, bool has_previous, TimeNs previous_t_ns)
     return Status(StatusCode::kInvalidArgument, "GNSS covariance not symmetric positive definite (sigma <= 0?)");
   }
   if (fix.has_velocity && (!fix.v_enu_mps.allFinite() || !fix.cov_v_enu_m2ps2.allFinite())) {
-    return Status(StatusCode::kInvalidArgument, "GNSS velocity or its covariance (cov_v_enu_m2ps2) non-finite or not set");
+    return Status(StatusCode::kInvalidArgument,
+                  "GNSS velocity or its covariance (cov_v_enu_m2ps2) non-finite or not set");
   }
   if (has_previous && fix.t_ns <= previous_t_ns) {
     return Status(StatusCode::kOutOfOrder, fix.t_ns == previous_t_ns ? "duplicate GNSS timestamp"

@@ -4,8 +4,8 @@
 #include <map>
 #include <optional>
 
-#include "rtfgo/io/config_json.h"
 #include "io/imu_presets_data.h"
+#include "rtfgo/io/config_json.h"
 
 namespace rtfgo::io {
 

@@ -140,7 +140,8 @@ bool parseGnss(const json& j, const std::string& at, GnssFix* f, ServiceError* e
       f->cov_enu_m2.row(static_cast<Eigen::Index>(r)) = row.transpose();
     }
   } else if (!j.contains("sd_enu_m")) {
-    *err = bad(p + "cov_enu_m2", "missing field: a fix needs its position covariance, cov_enu_m2 (m^2) or sd_enu_m (m)");
+    *err =
+        bad(p + "cov_enu_m2", "missing field: a fix needs its position covariance, cov_enu_m2 (m^2) or sd_enu_m (m)");
     return false;
   } else {
     Eigen::Vector3d sd;

@@ -93,7 +93,9 @@ void printFieldDefaults() {
     if (key.empty() || key[0] == '_') continue;
     std::string flag = key;
     for (char& c : flag) c = c == '_' ? '-' : c;
-    const std::string shown = value.is_string() && value.get<std::string>().empty() ? "\"\"" : value.dump();
+    const std::string shown =  // the estimator block is too long for a line
+        value.is_object() ? "the built-in estimator options (an object of their keys: share/rtfgo/estimator.json)"
+                          : value.dump();
     std::printf("  --%-30s %s\n", flag.c_str(), shown.c_str());
   }
 }

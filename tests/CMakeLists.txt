@@ -37,6 +37,9 @@ foreach(src ${RTFGO_TEST_SOURCES})
   if(name MATCHES "^server_")
     target_link_libraries(${name} PRIVATE rtfgo::server)
     add_dependencies(${name} rtfgo-server)  # server_sigterm_test runs the executable
+    if(name STREQUAL "server_help_test")
+      add_dependencies(${name} rtfgo-stream rtfgo-replay rtfgo-load rtfgo-experiments rtfgo-allan)
+    endif()
   endif()
 endforeach()
 

@@ -8,9 +8,9 @@
 #include <chrono>
 #include <thread>
 
-#include "rtfgo/io/config_json.h"
 #include "rtfgo/buffered_sender.h"
 #include "rtfgo/client.h"
+#include "rtfgo/io/config_json.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"
 #include "tests/support/wait.h"

@@ -19,14 +19,14 @@
 #include <mutex>
 #include <thread>
 
-#include "tests/support/wait.h"
-#include "tests/support/netns.h"
-#include "rtfgo/io/config_json.h"
 #include "proto/dds_wire.h"
 #include "rtfgo/client.h"
+#include "rtfgo/io/config_json.h"
 #include "server/dds_adapter.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"
+#include "tests/support/netns.h"
+#include "tests/support/wait.h"
 
 namespace rtfgo {
 namespace {

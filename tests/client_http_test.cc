@@ -18,12 +18,12 @@
 #include <map>
 #include <thread>
 
-#include "rtfgo/io/config_json.h"
 #include "rtfgo/client.h"
-#include "server/test_http_server.h"
+#include "rtfgo/io/config_json.h"
 #include "server/http_server.h"
 #include "server/json_codec.h"
 #include "server/service.h"
+#include "server/test_http_server.h"
 #include "server/test_support.h"
 
 namespace rtfgo {

@@ -48,10 +48,10 @@ TEST(ClientInstall, FindPackageGivesAWorkingClientWithoutTransportHeaders) {
   const fs::path tmp = tmpl, prefix = tmp / "prefix", consumer = tmp / "consumer";
 
   for (const char* component : {"client", "client_dds", "client_dev"}) {
-    ASSERT_EQ(run("cmake --install '" + build.string() + "' --component " + component + " --prefix '" +
-                      prefix.string() + "'",
-                  tmp / "install.log"),
-              0)
+    ASSERT_EQ(
+        run("cmake --install '" + build.string() + "' --component " + component + " --prefix '" + prefix.string() + "'",
+            tmp / "install.log"),
+        0)
         << slurp(tmp / "install.log");
   }
   const fs::path lib = fs::exists(prefix / "lib64") ? prefix / "lib64" : prefix / "lib";

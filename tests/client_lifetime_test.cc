@@ -13,8 +13,8 @@
 #include <atomic>
 #include <cstdlib>
 
-#include "rtfgo/io/config_json.h"
 #include "rtfgo/client.h"
+#include "rtfgo/io/config_json.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"
 #include "tests/support/wait.h"

@@ -21,8 +21,8 @@
 #include <thread>
 #include <vector>
 
-#include "rtfgo/io/config_json.h"
 #include "rtfgo/client.h"
+#include "rtfgo/io/config_json.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"
 

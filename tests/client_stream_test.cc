@@ -14,11 +14,11 @@
 #include <string>
 #include <unistd.h>
 
-#include "tests/support/test_files.h"
 #include "rtfgo/io/rtklib_pos.h"
 #include "server/http_server.h"
 #include "server/service.h"
 #include "server/test_http_server.h"
+#include "tests/support/test_files.h"
 #include "tools/plot/plot.h"
 #include "tools/plot/png_header.h"
 #include "tools/replay/replay.h"

@@ -10,11 +10,11 @@
 #include <mutex>
 #include <thread>
 
-#include "tests/support/wait.h"
-#include "rtfgo/io/config_json.h"
 #include "rtfgo/client.h"
+#include "rtfgo/io/config_json.h"
 #include "server/test_http_server.h"
 #include "server/test_support.h"
+#include "tests/support/wait.h"
 
 namespace rtfgo {
 namespace {

@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "tests/support/test_files.h"
 #include "eval/metrics.h"
 #include "eval/table.h"
 #include "io/dataset.h"
-#include "rtfgo/io/rtklib_pos.h"
 #include "io/truth_csv.h"
+#include "rtfgo/io/rtklib_pos.h"
+#include "tests/support/test_files.h"
 
 namespace rtfgo::eval {
 namespace {

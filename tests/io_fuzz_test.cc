@@ -10,14 +10,14 @@
 #include <string>
 #include <vector>
 
-#include "rtfgo/io/config_json.h"
 #include "io/csv_util.h"
 #include "io/dataset.h"
+#include "io/truth_csv.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/io/gnss_file.h"
 #include "rtfgo/io/imu_csv.h"
 #include "rtfgo/io/nmea.h"
 #include "rtfgo/io/rtklib_pos.h"
-#include "io/truth_csv.h"
 #include "tests/support/test_files.h"
 
 namespace rtfgo::io {

@@ -7,10 +7,10 @@
 #include <cstdio>
 #include <string>
 
-#include "rtfgo/io/gnss_file.h"
 #include "io/gps_time.h"
-#include "rtfgo/io/nmea.h"
 #include "io/nmea_sentence.h"
+#include "rtfgo/io/gnss_file.h"
+#include "rtfgo/io/nmea.h"
 #include "tests/support/test_files.h"
 
 namespace rtfgo::io {

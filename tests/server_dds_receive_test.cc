@@ -18,8 +18,8 @@
 #include <thread>
 #include <vector>
 
-#include "rtfgo/io/config_json.h"
 #include "proto/dds_wire.h"
+#include "rtfgo/io/config_json.h"
 #include "server/dds_adapter.h"
 #include "server/server_config.h"
 #include "server/test_http_server.h"

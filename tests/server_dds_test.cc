@@ -21,8 +21,8 @@
 #include <map>
 #include <thread>
 
-#include "rtfgo/io/config_json.h"
 #include "rtfgo.h"
+#include "rtfgo/io/config_json.h"
 #include "server/dds_adapter.h"
 #include "server/http_server.h"
 #include "server/test_support.h"

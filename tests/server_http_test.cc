@@ -178,10 +178,10 @@ TEST(ServerHttp, IngestErrorsAndRetry) {
                      "application/json"),
               422, "invalid_value", "gnss[0].sd_enu_m");
   // A fix without any covariance (neither cov_enu_m2 nor sd_enu_m) is refused, naming both.
-  expectError(c.Post("/v1/sessions/v/gnss",
-                     R"({"seq": 2, "fixes": [{"t_ns": 5, "lat_deg": 22, "lon_deg": 114, "h_m": 3}]})",
-                     "application/json"),
-              400, "bad_request", "gnss[0].cov_enu_m2");
+  expectError(
+      c.Post("/v1/sessions/v/gnss", R"({"seq": 2, "fixes": [{"t_ns": 5, "lat_deg": 22, "lon_deg": 114, "h_m": 3}]})",
+             "application/json"),
+      400, "bad_request", "gnss[0].cov_enu_m2");
   expectError(c.Get("/v1/sessions/v/estimate?t=1e300"), 422, "invalid_value", "t");
   expectError(c.Get("/v1/sessions/v/estimate?t=abc"), 400, "bad_request", "t");
   // 413: too many samples, and a body over max_payload_bytes

@@ -44,7 +44,7 @@ struct GnssFix {
   int num_sats = 0;       // satellites used
   bool has_velocity = false;
   Eigen::Vector3d v_enu_mps = Eigen::Vector3d::Zero();         // ENU velocity, m/s
-  Eigen::Matrix3d cov_v_enu_m2ps2 =  // (m/s)^2; needed with has_velocity, NaN until set
+  Eigen::Matrix3d cov_v_enu_m2ps2 =                            // (m/s)^2; needed with has_velocity, NaN until set
       Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
 
   // The position covariance was set (every entry finite; validity is checked on ingest).

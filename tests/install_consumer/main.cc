@@ -32,7 +32,7 @@ bool mapped(const char* name) {
 int main(int argc, char** argv) {
   if (argc != 3 && argc != 4) return 2;
   const std::string dir = argv[1];
-  rtfgo::Client bad("dds://999");        // malformed: an error value, no throw
+  rtfgo::Client bad("dds://999");  // malformed: an error value, no throw
   rtfgo::Client http("http://127.0.0.1:1");
   std::printf("%s|http %d|\n", bad.initStatus().toString().c_str(), http.transport() == rtfgo::TransportKind::kHttp);
 

@@ -14,8 +14,8 @@
 #include <memory>
 #include <optional>
 
-#include "rtfgo/io/config_json.h"
 #include "proto/dds_wire.h"
+#include "rtfgo/io/config_json.h"
 #include "server/dds_adapter.h"
 #include "server/http_server.h"
 #include "server/service.h"

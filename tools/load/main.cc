@@ -20,7 +20,9 @@
 
 namespace {
 
-const char* kUsage = R"(rtfgo-load: N concurrent vehicles streaming to rtfgo-server (loopback only by default)
+const char* kUsage = R"(usage: rtfgo-load [--url http://HOST:PORT | --spawn-server] [--http | --dds] [options]
+
+N concurrent vehicles streaming to rtfgo-server (loopback only by default)
 
   --url http://HOST:PORT  external server (HTTP API; with --dds: sessions are created over it)
   --spawn-server          in-process server (the default when no --url is given)

@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <chrono>
 
-#include "rtfgo/io/config_json.h"
 #include "rtfgo/estimator.h"
+#include "rtfgo/io/config_json.h"
 #include "server/service.h"
 #include "tools/load/load.h"
 #include "tools/load/workload.h"

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "rtfgo/io/config_json.h"
 #include "io/dataset.h"
+#include "rtfgo/io/config_json.h"
 #include "rtfgo/io/gnss_file.h"
 #include "rtfgo/io/imu_csv.h"
 #include "server/test_support.h"

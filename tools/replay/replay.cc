@@ -6,11 +6,11 @@
 #include <optional>
 #include <cmath>
 
+#include "io/imu_presets.h"
+#include "io/truth_csv.h"
 #include "rtfgo/io/config_json.h"
 #include "rtfgo/io/gnss_file.h"
 #include "rtfgo/io/imu_csv.h"
-#include "io/imu_presets.h"
-#include "io/truth_csv.h"
 
 namespace rtfgo::replay {
 namespace {

@@ -5,12 +5,12 @@
 #include <thread>
 #include <tuple>
 
-#include "rtfgo/io/config_json.h"
 #include "io/dataset.h"
-#include "rtfgo/io/gnss_file.h"
-#include "rtfgo/io/imu_csv.h"
 #include "io/imu_presets.h"
 #include "io/truth_csv.h"
+#include "rtfgo/io/config_json.h"
+#include "rtfgo/io/gnss_file.h"
+#include "rtfgo/io/imu_csv.h"
 #include "tools/stream/outputs.h"
 
 namespace rtfgo::stream {

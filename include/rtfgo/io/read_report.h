@@ -12,10 +12,10 @@
 namespace rtfgo::io {
 
 struct ReadReport {
-  std::size_t lines = 0;     // data lines seen (see each reader for the exact meaning)
-  std::size_t accepted = 0;  // records returned
-  std::size_t skipped = 0;   // data lines / records rejected (each with a warning)
-  std::vector<std::string> warnings;  // "line N: reason", at most kMaxWarnings
+  std::size_t lines = 0;                // data lines seen (see each reader for the exact meaning)
+  std::size_t accepted = 0;             // records returned
+  std::size_t skipped = 0;              // data lines / records rejected (each with a warning)
+  std::vector<std::string> warnings;    // "line N: reason", at most kMaxWarnings
   std::size_t warnings_suppressed = 0;  // warnings beyond the cap (counted only)
 
   static constexpr std::size_t kMaxWarnings = 100;
