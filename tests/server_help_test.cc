@@ -45,13 +45,15 @@ TEST(ServerHelp, ListsEveryConfigFieldWithItsDefaultAndTheExitCodes) {
   EXPECT_NE(text.find("Exit codes: 0 "), std::string::npos) << text;
   EXPECT_EQ(text.find("openapi.yaml"), std::string::npos);
   EXPECT_EQ(text.find("proto/"), std::string::npos) << "names a source-tree file";
+  const std::size_t table = text.find("Every config field is also a flag");  // the generated section
+  ASSERT_NE(table, std::string::npos) << text;
   const nlohmann::json defaults = nlohmann::json::parse(serverConfigToJson(ServerConfig{}, false));
   int fields = 0;
   for (const auto& [key, value] : defaults.items()) {
     if (key[0] == '_' || value.is_object()) continue;
     std::string flag = "--" + key;
     for (char& c : flag) c = c == '_' ? '-' : c;
-    const std::size_t at = text.find("\n  " + flag + " ");
+    const std::size_t at = text.find("\n  " + flag + " ", table);
     ASSERT_NE(at, std::string::npos) << flag;
     const std::size_t eol = text.find('\n', at + 1);
     EXPECT_NE(text.substr(at, eol - at).find(" " + value.dump()), std::string::npos)
