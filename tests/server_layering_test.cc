@@ -1,5 +1,6 @@
 // Layering of the design card, enforced on the sources: the estimator core and
-// public headers include no transport, JSON or DDS header; the service layer
+// public headers include no transport, JSON, DDS or io/ header (the installed io
+// headers, include/rtfgo/io/, only public ones); the service layer
 // (session, manager, worker pool, service API) includes no HTTP or DDS header.
 #include <gtest/gtest.h>
 
@@ -42,11 +43,25 @@ TEST(ServerLayering, EstimatorCoreHasNoTransportJsonOrDds) {
     for (const auto& e : fs::recursive_directory_iterator(d)) {
       const std::string ext = e.path().extension().string();
       if (ext != ".cc" && ext != ".h") continue;
+      if (e.path().parent_path().filename() == "io") continue;  // the io layer's public headers: below
       ++files;
       for (const std::string& o : offending(e.path(), banned)) ADD_FAILURE() << o;
     }
   }
   EXPECT_GT(files, 10);
+}
+
+// The io layer's installed headers (include/rtfgo/io/, rtfgo::io of the client
+// package) build on the public types only: no JSON, transport or DDS header,
+// and none of io/'s private ones.
+TEST(ServerLayering, PublicIoHeadersIncludeOnlyPublicHeaders) {
+  const std::vector<std::string> banned = {"httplib", "nlohmann", "dds", "server/", "\"io/", "estimator/"};
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(root()) / "include" / "rtfgo" / "io")) {
+    ++files;
+    for (const std::string& o : offending(e.path(), banned)) ADD_FAILURE() << o;
+  }
+  EXPECT_GE(files, 6);
 }
 
 TEST(ServerLayering, ServiceLayerHasNoHttpOrDds) {

@@ -22,6 +22,11 @@
 // (ClientOptions::poll_rate_hz).
 // Batching and pacing: rtfgo/buffered_sender.h.
 //
+// The DDS transport is a plugin, rtfgo/librtfgo_client_dds.so beside this
+// library (Debian package librtfgo-client-dds), loaded by the first "dds://"
+// client: an HTTP-only program never loads Cyclone DDS, and without the plugin a
+// dds:// client's initStatus() says it is missing.
+//
 // This header pulls in no HTTP, JSON, Ceres or DDS headers (pimpl).
 #pragma once
 
@@ -97,7 +102,8 @@ class Client {
   Client& operator=(const Client&) = delete;
 
   // POST /v1/sessions. options_json: estimator overrides as a JSON object text
-  // (io::estimatorOptionsToJson's format), "" for the server defaults. Resets
+  // (rtfgo/io/config_json.h: io::estimatorOptionsToJson(EstimatorOptions) writes
+  // it from typed options), "" for the server defaults. Resets
   // this client's sequence counter of that vehicle.
   Status createSession(const std::string& vehicle_id, const std::string& options_json = "");
   Status deleteSession(const std::string& vehicle_id);
