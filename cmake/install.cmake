@@ -7,7 +7,7 @@
 #   client_dev  headers, .so links, CMake package (client/CMakeLists.txt) -> librtfgo-client-dev
 include(GNUInstallDirs)
 
-set(RTFGO_PROGRAMS rtfgo-server rtfgo-stream rtfgo-replay rtfgo-load rtfgo-experiments rtfgo-allan)
+set(RTFGO_PROGRAMS rtfgo-server rtfgo-stream rtfgo-replay rtfgo-load rtfgo-experiments rtfgo-allan rtfgo-spp)
 # rtfgo-stream links the shared client: find it from bin/ wherever the prefix is
 # (an extracted package root too), not through the loader's cache.
 file(RELATIVE_PATH rtfgo_bin_to_lib ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
@@ -69,7 +69,7 @@ set(CPACK_DEBIAN_CLIENT_PACKAGE_SECTION libs)
 set(CPACK_DEBIAN_CLIENT_DDS_PACKAGE_SECTION libs)
 set(CPACK_DEBIAN_CLIENT_DEV_PACKAGE_SECTION libdevel)
 set(CPACK_COMPONENT_SERVER_DESCRIPTION
-  "rtfgo-server (HTTP and DDS sessions), rtfgo-stream, rtfgo-replay, rtfgo-load, rtfgo-experiments, rtfgo-allan, the configs and a systemd unit")
+  "rtfgo-server (HTTP and DDS sessions), rtfgo-stream, rtfgo-replay, rtfgo-load, rtfgo-experiments, rtfgo-allan, rtfgo-spp, the configs and a systemd unit")
 set(CPACK_COMPONENT_CLIENT_DESCRIPTION "C++ client library of rtfgo-server (HTTP) with the data readers and typed estimator options")
 set(CPACK_COMPONENT_CLIENT_DDS_DESCRIPTION "DDS transport of the rtfgo client (Cyclone DDS), loaded by dds:// clients")
 set(CPACK_COMPONENT_CLIENT_DEV_DESCRIPTION "headers and CMake package (find_package(rtfgo)) of the rtfgo client")

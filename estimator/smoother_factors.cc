@@ -16,8 +16,7 @@
 
 namespace rtfgo {
 
-void FixedLagSmoother::kalmanUpdate(Node* node, const Eigen::MatrixXd& H,
-                                    const Eigen::MatrixXd& R) {
+void FixedLagSmoother::kalmanUpdate(Node* node, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R) {
   // Covariance-only Kalman update (the mean comes from the optimizer), Joseph form.
   const Eigen::MatrixXd S = H * node->P * H.transpose() + R;
   const Eigen::MatrixXd K = node->P * H.transpose() * S.ldlt().solve(Eigen::MatrixXd::Identity(S.rows(), S.cols()));
@@ -90,6 +89,68 @@ void FixedLagSmoother::addUnaryFactors(Node* n, const std::optional<GnssMeasurem
     H.block<2, 3>(0, kIdxV) = E * options_.R_v_b * R_w_b.transpose();
     kalmanUpdate(n, H,
                  Eigen::Matrix2d::Identity() * options_.nhc_sigma_mps * options_.nhc_sigma_mps);
+  }
+}
+
+// Pseudorange and range-rate factors of a tightly coupled epoch (screened by the
+// caller), and the filter covariance updated with their Jacobians at the node's
+// prediction (whitened rows: R = I).
+void FixedLagSmoother::addSatelliteFactors(Node* n, const SatelliteRows& rows, const Eigen::Vector3d& w_b_radps) {
+  const Eigen::Vector3d l_b_ant = leverArm();
+  using PoseJacobian = Eigen::Matrix<double, Eigen::Dynamic, kPoseSize, Eigen::RowMajor>;
+  using SbJacobian = Eigen::Matrix<double, Eigen::Dynamic, kSpeedBiasSize, Eigen::RowMajor>;
+  if (PseudorangeFactor::residualCount(rows.pseudoranges) > 0) {
+    auto* f = new PseudorangeFactor(rows.pseudoranges, l_b_ant);
+    const int m = f->num_residuals();
+    Eigen::VectorXd r(m);
+    PoseJacobian J(m, kPoseSize);
+    const double* params[] = {n->pose};
+    double* jac[] = {J.data()};
+    if (f->Evaluate(params, r.data(), jac)) {
+      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(m, 15);
+      H.leftCols<6>() = J.leftCols<6>();  // [δp δθ] (state_layout.h)
+      kalmanUpdate(n, H, Eigen::MatrixXd::Identity(m, m));
+    }
+    addFactor(f, nullptr, {{n, BlockKind::kPose}});
+    factors_.back()->pseudorange = f;
+  }
+  if (rows.range_rates.size() >= 2) {
+    auto* f = new RangeRateFactor(rows.range_rates, l_b_ant, w_b_radps);
+    const int m = f->num_residuals();
+    Eigen::VectorXd r(m);
+    PoseJacobian Jp(m, kPoseSize);
+    SbJacobian Jsb(m, kSpeedBiasSize);
+    const double* params[] = {n->pose, n->sb};
+    double* jac[] = {Jp.data(), Jsb.data()};
+    if (f->Evaluate(params, r.data(), jac)) {
+      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(m, 15);
+      H.leftCols<6>() = Jp.leftCols<6>();
+      H.middleCols<3>(kIdxV) = Jsb.leftCols<3>();
+      kalmanUpdate(n, H, Eigen::MatrixXd::Identity(m, m));
+    }
+    addFactor(f, nullptr, {{n, BlockKind::kPose}, {n, BlockKind::kSpeedBias}});
+    factors_.back()->range_rate = f;
+  }
+}
+
+namespace {
+// √ρ'(r²) of the Cauchy loss ρ(s) = c² log(1 + s/c²): the IRLS weight on a residual.
+Eigen::VectorXd cauchyWeights(const Eigen::VectorXd& r, double c) {
+  return (1.0 + (r / c).array().square()).rsqrt().matrix();
+}
+}  // namespace
+
+void FixedLagSmoother::reweightSatellites() {
+  for (const auto& rec : factors_) {
+    if (rec->pseudorange != nullptr) {
+      const Node* n = rec->blocks[0].first;
+      rec->pseudorange->setSatelliteWeights(
+          cauchyWeights(rec->pseudorange->satelliteResiduals(n->pose), kSatelliteCauchyScale));
+    } else if (rec->range_rate != nullptr) {
+      const Node* n = rec->blocks[0].first;
+      rec->range_rate->setSatelliteWeights(
+          cauchyWeights(rec->range_rate->satelliteResiduals(n->pose, n->sb), kSatelliteCauchyScale));
+    }
   }
 }
 

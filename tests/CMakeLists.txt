@@ -38,7 +38,7 @@ foreach(src ${RTFGO_TEST_SOURCES})
     target_link_libraries(${name} PRIVATE rtfgo::server)
     add_dependencies(${name} rtfgo-server)  # server_sigterm_test runs the executable
     if(name STREQUAL "server_help_test")
-      add_dependencies(${name} rtfgo-stream rtfgo-replay rtfgo-load rtfgo-experiments rtfgo-allan)
+      add_dependencies(${name} rtfgo-stream rtfgo-replay rtfgo-load rtfgo-experiments rtfgo-allan rtfgo-spp)
     endif()
   endif()
 endforeach()
@@ -55,6 +55,14 @@ foreach(src ${RTFGO_TEST_SOURCES})
     if(name STREQUAL "client_install_test" AND RTFGO_SANITIZE)
       target_compile_definitions(${name} PRIVATE RTFGO_TEST_SANITIZERS="${rtfgo_sanitizers}")
     endif()
+  endif()
+endforeach()
+
+# GNSS tests (tests/gnss_*_test.cc) also link rtfgo::gnss and the rtfgo-spp run.
+foreach(src ${RTFGO_TEST_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^gnss_")
+    target_link_libraries(${name} PRIVATE rtfgo::gnss rtfgo::spp_run)
   endif()
 endforeach()
 

@@ -64,7 +64,7 @@ TEST(ServerHelp, ListsEveryConfigFieldWithItsDefaultAndTheExitCodes) {
 }
 
 TEST(ServerHelp, EveryToolHasAManual) {
-  for (const char* tool : {"rtfgo-stream", "rtfgo-replay", "rtfgo-load", "rtfgo-experiments", "rtfgo-allan"}) {
+  for (const char* tool : {"rtfgo-stream", "rtfgo-replay", "rtfgo-load", "rtfgo-experiments", "rtfgo-allan", "rtfgo-spp"}) {
     const std::string exe = besideTest(tool);
     ASSERT_EQ(access(exe.c_str(), X_OK), 0) << exe;
     int rc = -1;

@@ -9,7 +9,7 @@ target_link_libraries(rtfgo_netns PRIVATE rtfgo_warnings)
 add_library(rtfgo_replay replay/replay.cc)
 add_library(rtfgo::replay ALIAS rtfgo_replay)
 target_include_directories(rtfgo_replay PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rtfgo_replay PUBLIC rtfgo::estimator rtfgo::io rtfgo::eval PRIVATE rtfgo_warnings)
+target_link_libraries(rtfgo_replay PUBLIC rtfgo::estimator rtfgo::io rtfgo::eval rtfgo::gnss PRIVATE rtfgo_warnings)
 
 add_executable(rtfgo-replay replay/main.cc)
 target_link_libraries(rtfgo-replay PRIVATE rtfgo::replay nlohmann_json::nlohmann_json rtfgo_warnings)
@@ -21,3 +21,6 @@ add_subdirectory(experiments)
 # Allan deviation of a static IMU log -> the "imu_datasheet" noise figures.
 add_executable(rtfgo-allan allan/main.cc)
 target_link_libraries(rtfgo-allan PRIVATE rtfgo::eval rtfgo::io nlohmann_json::nlohmann_json rtfgo_warnings)
+
+# Single-point solution of RINEX raw observations (rtfgo-spp).
+add_subdirectory(spp)
