@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "eval/table.h"
-#include "io/nmea.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/nmea.h"
+#include "rtfgo/io/rtklib_pos.h"
 #include "server/http_server.h"
 #include "server/service.h"
 #include "server/test_http_server.h"

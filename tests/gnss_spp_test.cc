@@ -23,7 +23,7 @@
 #include "gnss/rinex_nav.h"
 #include "gnss/rinex_obs.h"
 #include "gnss/single_point.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 #include "tests/support/test_files.h"
 #include "tools/spp/spp_run.h"
 

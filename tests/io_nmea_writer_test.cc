@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "io/gps_time.h"
-#include "io/nmea.h"
+#include "rtfgo/io/nmea.h"
 #include "io/nmea_writer.h"
 #include "tests/support/test_files.h"
 

@@ -18,7 +18,7 @@
 #include <sstream>
 #include <string>
 
-#include "io/config_json.h"
+#include "rtfgo/io/config_json.h"
 #include "io/nmea_sentence.h"
 #include "server/api_docs.h"
 #include "server/json_codec.h"

@@ -9,11 +9,11 @@
 #include "gnss/geodetic.h"
 #include "gnss/rinex_nav.h"
 #include "gnss/satellite_epoch_builder.h"
-#include "io/config_json.h"
-#include "io/gnss_file.h"
-#include "io/imu_csv.h"
 #include "io/imu_presets.h"
 #include "io/truth_csv.h"
+#include "rtfgo/io/config_json.h"
+#include "rtfgo/io/gnss_file.h"
+#include "rtfgo/io/imu_csv.h"
 
 namespace rtfgo::replay {
 namespace {

@@ -12,11 +12,27 @@
 
 namespace {
 
+const char* kUsage = R"(usage: rtfgo-spp --obs FILE --nav FILE [--nav FILE...] --out FILE.pos [options]
+
+Single-point solution (pseudoranges, broadcast ephemerides) of every epoch of a
+RINEX observation file, written as an RTKLIB .pos file (GPST calendar time,
+lat/lon/height, Q = 5 single, sdn/sde/sdu and the signed cross terms).
+
+  --obs FILE             RINEX observation file (required)
+  --nav FILE             RINEX navigation file (required; repeatable, e.g. GPS + BeiDou)
+  --out FILE.pos         the solution (required)
+  --elmask-deg D         elevation mask, deg, in [0, 90) (default 15)
+  --systems LETTERS      constellations among G R E C J S (default GC: GPS + BeiDou)
+  --tropo sbas|saas|off  troposphere model: SBAS MOPS (default), Saastamoinen, none
+  --iono brdc|off        ionosphere: broadcast Klobuchar (default), none
+  -h, --help             this text
+
+Exit codes: 0 solved and written (or --help); 1 an input cannot be read or the
+output cannot be written (the message names it); 2 bad command line.
+)";
+
 int usage(const char* why) {
-  if (why != nullptr) std::fprintf(stderr, "rtfgo-spp: %s\n", why);
-  std::fprintf(stderr,
-               "usage: rtfgo-spp --obs FILE --nav FILE [--nav FILE...] --out FILE.pos\n"
-               "                 [--elmask-deg 15] [--systems GC] [--tropo sbas|saas|off] [--iono brdc|off]\n");
+  std::fprintf(stderr, "rtfgo-spp: %s\n\n%s", why, kUsage);
   return 2;
 }
 
@@ -27,7 +43,10 @@ int main(int argc, char** argv) {
   o.spp.measurement.systems = {true, false, false, true, false, false};  // GPS + BeiDou
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--help" || a == "-h") return usage(nullptr);
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
     if (i + 1 >= argc) return usage(("missing value of " + a).c_str());
     const std::string v = argv[++i];
     if (a == "--obs") {

@@ -8,7 +8,7 @@
 #include "gnss/rinex_nav.h"
 #include "gnss/rinex_obs.h"
 #include "io/gps_time.h"
-#include "io/rtklib_pos.h"
+#include "rtfgo/io/rtklib_pos.h"
 
 namespace rtfgo::tools {
 
