@@ -306,6 +306,7 @@ void Estimator::Impl::reset(const std::string& why, UpdateSummary* summary) {
   consensus.clear();
   last_accepted_z.reset();
   consecutive_high_nis = 0;
+  disputed_satellite_epochs = 0;
   ++counters.resets;
   summary->reset = true;
   summary->reset_reason = why;

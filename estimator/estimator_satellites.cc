@@ -4,6 +4,7 @@
 // the IMU prediction (satellite_screen.h) and the survivors' pseudorange and
 // range-rate factors join the epoch's node. With one to three satellites no fix
 // exists, yet two satellites of one constellation still give a pseudorange row.
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,12 +13,11 @@
 #include <string>
 #include <vector>
 
+#include "estimator/chain_solver_workspace.h"
 #include "estimator/estimator_impl.h"
 #include "estimator/gnss_snapshot.h"
 #include "estimator/math/so3.h"
 #include "estimator/satellite_screen.h"
-
-#include <Eigen/Cholesky>
 
 namespace rtfgo {
 namespace {
@@ -28,6 +28,7 @@ namespace {
 constexpr double kSatelliteGateSigma = 4.0;
 // The chain solver takes factors of up to 33 rows (chain_solver_workspace.h).
 constexpr int kMaxSatellitesPerEpoch = 30;
+static_assert(kMaxSatellitesPerEpoch - 1 <= chain_detail::kMaxRows, "a factor's rows must fit the chain solver");
 // Epochs in a row whose satellites mostly fail the screen before the state is
 // judged wrong and the session starts again from single-epoch positions: the
 // tightly coupled counterpart of the fix path's gate lock-out recovery.
@@ -216,10 +217,13 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
   }
   summary.satellites_used = static_cast<int>(std::count(used.begin(), used.end(), true));
   summary.satellites_excluded = pr_screen.excluded + rr_screen.excluded;
-  summary.nis = pr_screen.max_normalized * pr_screen.max_normalized;
+  summary.nis = pr_screen.nis;
 
   const bool accept = !rows->empty();
-  const bool disputed = pr_screen.excluded > static_cast<int>(rows->pseudoranges.size());
+  // Disputed: most satellites failed, among enough for a position of their own (a canyon
+  // of two or three with one NLOS must not restart into a state no epoch can start).
+  const bool disputed =
+      PseudorangeFactor::residualCount(pr) >= 3 && pr_screen.excluded > static_cast<int>(rows->pseudoranges.size());
   disputed_satellite_epochs = disputed ? disputed_satellite_epochs + 1 : 0;
   if (disputed) {
     disputed_fix_t_ns.push_back(epoch.t_ns);

@@ -113,10 +113,11 @@ std::optional<SnapshotFix> solveSnapshot(const std::vector<gnss::SatelliteMeasur
       solveVelocity(sats, p_try, &fix);
       return fix;
     }
-    if (dof == 0) return std::nullopt;
-    // Exclude the satellite with the largest normalised residual and solve again from here.
+    // Exclude the satellite with the largest residual normalised by its clock-free
+    // variance (a satellite alone in a small group has less room to show its fault) and
+    // solve again from here.
     Eigen::Index worst = 0;
-    e.cwiseAbs().maxCoeff(&worst);
+    e.cwiseQuotient(f.satelliteResidualVariance().cwiseMax(1e-12).cwiseSqrt()).cwiseAbs().maxCoeff(&worst);
     rows.erase(rows.begin() + worst);
     ++excluded;
     p = p_try;

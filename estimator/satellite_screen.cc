@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "estimator/factors/pseudorange_factor.h"
@@ -56,7 +57,10 @@ SatelliteScreenResult screenSatellites(const Eigen::VectorXd& e, const Eigen::Ma
     const Eigen::VectorXd nu = Q2.transpose() * e_k;
     const Eigen::MatrixXd S_q = Q2.transpose() * S * Q2;
     const Eigen::LDLT<Eigen::MatrixXd> ldlt(S_q);
-    if (ldlt.info() != Eigen::Success) return out;
+    if (ldlt.info() != Eigen::Success || !nu.allFinite()) {  // fail closed: nothing unscreened goes in
+      out.keep.assign(n, false);
+      return out;
+    }
     const Eigen::VectorXd Sinv_nu = ldlt.solve(nu);
     const Eigen::MatrixXd Sinv_Q2t = ldlt.solve(Q2.transpose());
     int worst = -1;
@@ -64,14 +68,16 @@ SatelliteScreenResult screenSatellites(const Eigen::VectorXd& e, const Eigen::Ma
     for (int a = 0; a < m; ++a) {
       const double num = Q2.row(a).dot(Sinv_nu);
       const double den = Q2.row(a).dot(Sinv_Q2t.col(a));
-      const double z = den > 1e-12 ? std::abs(num) / std::sqrt(den) : 0.0;
-      if (z > worst_z) {
+      double z = den > 1e-12 ? std::abs(num) / std::sqrt(den) : 0.0;
+      if (!std::isfinite(z)) z = std::numeric_limits<double>::infinity();  // a NaN fails, never passes
+      if (z > worst_z || worst < 0) {
         worst_z = z;
         worst = a;
       }
     }
     if (worst < 0 || worst_z <= gate_sigma) {
       out.max_normalized = worst_z;
+      out.nis = nu.dot(Sinv_nu);
       return out;
     }
     out.keep[idx[worst]] = false;

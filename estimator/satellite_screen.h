@@ -24,7 +24,8 @@ namespace rtfgo {
 struct SatelliteScreenResult {
   std::vector<bool> keep;       // per satellite
   int excluded = 0;             // by the test (not counting lone satellites)
-  double max_normalized = 0.0;  // largest |ẽ_i|/√C_ii among the kept, 1
+  double max_normalized = 0.0;  // largest |w| (the w-test statistic) among the kept, 1
+  double nis = 0.0;             // νᵀS⁻¹ν of the kept (χ² with their row count), 1
 };
 
 SatelliteScreenResult screenSatellites(const Eigen::VectorXd& e, const Eigen::MatrixXd& H,

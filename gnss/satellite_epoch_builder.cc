@@ -1,5 +1,7 @@
 #include "gnss/satellite_epoch_builder.h"
 
+#include <cmath>
+
 namespace rtfgo::gnss {
 
 SatelliteEpoch SatelliteEpochBuilder::build(const ObservationEpoch& obs,
@@ -28,7 +30,17 @@ SatelliteEpoch SatelliteEpochBuilder::build(const ObservationEpoch& obs,
   }
   Result<std::vector<SatelliteMeasurement>> m = buildSatelliteMeasurements(obs, nav_, *p, options_.measurement);
   if (m.ok()) {
-    out.sats = std::move(m.value());
+    // A satellite whose broadcast record evaluates to a non-finite state is dropped here,
+    // not left to make the estimator refuse the whole epoch.
+    for (SatelliteMeasurement& s : m.value()) {
+      const bool finite = s.p_e_sat_m.allFinite() && s.v_e_sat_mps.allFinite() && std::isfinite(s.sat_clock_m) &&
+                          std::isfinite(s.sat_clock_drift_mps) && std::isfinite(s.sagnac_m) &&
+                          std::isfinite(s.sagnac_rate_mps) && std::isfinite(s.iono_m) && std::isfinite(s.tropo_m) &&
+                          std::isfinite(s.pseudorange_m) && !std::isinf(s.range_rate_mps) &&
+                          std::isfinite(s.sigma_pr_m) && s.sigma_pr_m > 0.0 && std::isfinite(s.sigma_rr_mps) &&
+                          s.sigma_rr_mps > 0.0;
+      if (finite) out.sats.push_back(s);
+    }
   } else {
     ++stats_.without_position;  // a position off the Earth's surface
   }

@@ -1,7 +1,9 @@
 #include "server/json_codec_raw.h"
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <utility>
 #include <vector>
 
@@ -42,8 +44,9 @@ bool checkKeys(const json& obj, const std::string& at, std::initializer_list<con
 bool getInt(const json& obj, const char* key, const std::string& at, int* out, ServiceError* err) {
   const auto it = obj.find(key);
   if (it == obj.end()) return true;
-  if (!it->is_number_integer() || std::llabs(it->get<std::int64_t>()) > 100000) {
-    *err = bad(at + key, "must be an integer");
+  if (!it->is_number_integer() || (it->is_number_unsigned() && it->get<std::uint64_t>() > 100000) ||
+      it->get<std::int64_t>() < -100000 || it->get<std::int64_t>() > 100000) {
+    *err = bad(at + key, "must be an integer in [-100000, 100000]");
     return false;
   }
   *out = static_cast<int>(it->get<std::int64_t>());
@@ -56,11 +59,17 @@ bool getTimeNs(const json& obj, const char* key, const std::string& at, TimeNs* 
     *err = bad(at + key, "missing field");
     return false;
   }
-  if (!it->is_number_integer()) {
+  if (!it->is_number_integer() ||
+      (it->is_number_unsigned() && it->get<std::uint64_t>() > static_cast<std::uint64_t>(INT64_MAX))) {
     *err = bad(at + key, "must be an integer (GPS ns)");
     return false;
   }
   *out = it->get<std::int64_t>();
+  // The range of every other time of the API (validateBatch): no overflow in t − toe.
+  if (*out <= 0 || *out > 4'000'000'000'000'000'000) {
+    *err = invalid(at + key, "out of range (0 < t_ns <= 4e18)");
+    return false;
+  }
   return true;
 }
 
@@ -159,15 +168,19 @@ bool parseEphemeris(const json& j, const std::string& at, gnss::KeplerEphemeris*
     return false;
   }
   if (const auto tgd = j.find("tgd_s"); tgd != j.end()) {
-    if (!tgd->is_array() || tgd->size() != 2 || !(*tgd)[0].is_number() || !(*tgd)[1].is_number()) {
+    if (!tgd->is_array() || tgd->size() != 2 || !number((*tgd)[0], &k->tgd_s[0]) || !number((*tgd)[1], &k->tgd_s[1])) {
       *err = bad(p + "tgd_s", "must be an array of 2 numbers");
       return false;
     }
-    k->tgd_s = {(*tgd)[0].get<double>(), (*tgd)[1].get<double>()};
+    if (!std::isfinite(k->tgd_s[0]) || !std::isfinite(k->tgd_s[1])) {
+      *err = invalid(p + "tgd_s", "non-finite value");
+      return false;
+    }
   }
   // The same plausibility the RINEX reader applies (rinex_nav.h).
-  if (!(k->sqrt_a >= 1000.0) || !(k->e >= 0.0 && k->e < 1.0)) {
-    *err = invalid(p + "sqrt_a", "implausible orbit (sqrt_a < 1000 m^1/2 or e outside [0, 1))");
+  // Upper bound: a GEO's 6493 m^1/2 with margin.
+  if (!(k->sqrt_a >= 1000.0 && k->sqrt_a <= 7000.0) || !(k->e >= 0.0 && k->e < 1.0)) {
+    *err = invalid(p + "sqrt_a", "implausible orbit (sqrt_a outside [1000, 7000] m^1/2 or e outside [0, 1))");
     return false;
   }
   return true;

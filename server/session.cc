@@ -259,8 +259,11 @@ void Session::addNavigation(const gnss::NavData& nav) {
     }
   }
   if (nav_.ephemerides.size() > kMaxEphemerides) {
+    // Keep the records nearest the newest data (a far-future toe is not kept forever).
+    const TimeNs now = std::max({newest_obs_ns_, newest_imu_ns_, nav_.ephemerides.back().toc_ns});
+    auto age = [now](const gnss::KeplerEphemeris& e) { return e.toe_ns > now ? e.toe_ns - now : now - e.toe_ns; };
     std::sort(nav_.ephemerides.begin(), nav_.ephemerides.end(),
-              [](const gnss::KeplerEphemeris& a, const gnss::KeplerEphemeris& b) { return a.toe_ns > b.toe_ns; });
+              [&](const gnss::KeplerEphemeris& a, const gnss::KeplerEphemeris& b) { return age(a) < age(b); });
     nav_.ephemerides.resize(kMaxEphemerides);
   }
   if (nav.gps_iono.valid) nav_.gps_iono = nav.gps_iono;

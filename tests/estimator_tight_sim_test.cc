@@ -220,6 +220,7 @@ TEST(EstimatorTight, NlosBiasesAreScreenedAndTheCovarianceCoversTheError) {
         "misleading %.1f %%\n",
         static_cast<unsigned long long>(seed), nlos, excluded, rmse, max_m, 100.0 * mis / std::max(n, 1));
     EXPECT_GT(nlos, 50);
+    EXPECT_GT(excluded, nlos / 2);  // the screen caught most NLOS satellite epochs
     EXPECT_LT(rmse, 3.0);
     EXPECT_LT(max_m, 10.0);
     EXPECT_LE(100.0 * mis / std::max(n, 1), 5.0);

@@ -11,6 +11,8 @@
 
 #include "estimator/factors/pseudorange_factor.h"
 #include "estimator/factors/range_rate_factor.h"
+#include "estimator/satellite_noise_scale.h"
+#include "estimator/satellite_screen.h"
 #include "tests/support/numeric_jacobian.h"
 
 namespace rtfgo {
@@ -148,6 +150,88 @@ TEST(RangeRateFactor, CreateRefusesBadRows) {
   auto rows = randomRateRows(rng, 3);
   rows[0].v_w_sat_mps.x() = std::numeric_limits<double>::infinity();
   EXPECT_FALSE(RangeRateFactor::create(rows, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()).ok());
+}
+
+TEST(PseudorangeFactor, WeightedClocksEqualWeightedLeastSquaresAndJacobiansHold) {
+  std::mt19937 rng(21);
+  const Eigen::Vector3d l_b(0.3, -0.2, 0.9);
+  for (int trial = 0; trial < 10; ++trial) {
+    const std::vector<int> groups = {0, 0, 0, 1, 1, 1};
+    const std::vector<PseudorangeRow> rows = randomRows(rng, groups);
+    PseudorangeFactor f(rows, l_b);
+    Eigen::VectorXd w(6);
+    w << 1.0, 0.2, 0.7, 1.0, 0.05, 0.9;
+    f.setSatelliteWeights(w);
+    EXPECT_EQ(f.num_residuals(), 4);
+    const std::vector<double> pose = test::randomPoseBlock(rng, 50.0, 1.5);
+    const Eigen::Map<const Eigen::Vector3d> p(pose.data());
+    const Eigen::Map<const Eigen::Quaterniond> q(pose.data() + 3);
+    Eigen::VectorXd e(6);
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(6, 2);
+    for (int i = 0; i < 6; ++i) {
+      e(i) = w(i) * (rows[i].y_m - (rows[i].p_w_sat_m - (p + q * l_b)).norm()) / rows[i].sigma_m;
+      A(i, groups[i]) = w(i) / rows[i].sigma_m;
+    }
+    const Eigen::VectorXd resid = e - A * A.colPivHouseholderQr().solve(e);
+    EXPECT_NEAR(evalResidual(f, {pose}).squaredNorm(), resid.squaredNorm(), 1e-9 * (1.0 + resid.squaredNorm()));
+    test::expectJacobiansMatch(f, {pose}, {true}, 1e-6, true);
+  }
+}
+
+// One satellite 30 σ off while the prediction is 20 m off in a direction every
+// satellite shares: the w-test with the full innovation covariance finds the faulty one.
+TEST(SatelliteScreen, FindsTheFaultySatelliteUnderALargeCommonPredictionError) {
+  std::mt19937 rng(8);
+  const int n = 8;
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, 15);
+  Eigen::VectorXd e(n), w = Eigen::VectorXd::Ones(n);
+  const Eigen::Vector3d dp(12.0, -9.0, 13.0);  // the prediction's position error, m
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d u = (randomVec(rng, 1.0) + Eigen::Vector3d(0, 0, 1.2)).normalized();
+    H.block<1, 3>(i, 0) = u.transpose();
+    e(i) = u.dot(dp) + g(rng) + 5.0;  // + a common clock
+  }
+  e(5) += 30.0;
+  Eigen::MatrixXd P = Eigen::MatrixXd::Identity(15, 15) * 1e-4;
+  P.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() * 400.0;  // honest: 20 m
+  const SatelliteScreenResult r = screenSatellites(e, H, std::vector<int>(n, 0), w, P, 4.0);
+  EXPECT_FALSE(r.keep[5]);
+  EXPECT_EQ(r.excluded, 1);
+  for (int i = 0; i < n; ++i) {
+    if (i != 5) {
+      EXPECT_TRUE(r.keep[i]) << i;
+    }
+  }
+  EXPECT_LT(r.max_normalized, 4.0);
+  // A NaN innovation fails, never passes.
+  Eigen::VectorXd bad = e;
+  bad(2) = std::numeric_limits<double>::quiet_NaN();
+  const SatelliteScreenResult rb = screenSatellites(bad, H, std::vector<int>(n, 0), w, P, 4.0);
+  for (bool k : rb.keep) EXPECT_FALSE(k);
+}
+
+// Innovations of satellites whose noise is 2σ (variance 4) with a sure prediction:
+// the variance component goes to 4 (and the scale reports at least that).
+TEST(SatelliteNoiseScale, LearnsTheVarianceBeyondTheConfiguredSigma) {
+  EstimatorOptions o;
+  o.gnss_noise_scale_correlation = false;
+  SatelliteNoiseScale scale(o);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> g(0.0, 2.0);
+  const int n = 10;
+  std::vector<gnss::SatelliteId> ids;
+  for (int i = 0; i < n; ++i) ids.push_back({gnss::System::kGps, i + 1});
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, 15);
+  for (int i = 0; i < n; ++i) H.block<1, 3>(i, 0) = randomVec(rng, 1.0).normalized().transpose();
+  const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(15, 15) * 1e-6;
+  for (int k = 0; k < 600; ++k) {
+    Eigen::VectorXd e(n);
+    for (int i = 0; i < n; ++i) e(i) = g(rng) + 7.0;  // + a clock
+    scale.update(1'000'000'000LL * (k + 1), ids, e, H, Eigen::VectorXd::Ones(n), std::vector<int>(n, 0), P);
+  }
+  EXPECT_NEAR(scale.lambda(), 4.0, 0.8);
+  EXPECT_NEAR(scale.scale(), scale.lambda(), 1e-9);
 }
 
 }  // namespace

@@ -63,6 +63,11 @@ class PseudorangeFactor : public ceres::CostFunction {
   // weighted least-squares clocks), divided by the satellite's weight: per-satellite
   // diagnostics and the robust reweighting's input, 1.
   Eigen::VectorXd satelliteResiduals(const double* pose) const;
+  // Variance of each of those residuals for unit whitened noise, clocks removed
+  // (diag(Q₂Q₂ᵀ) ÷ w²), 1: the normaliser of a per-satellite test.
+  Eigen::VectorXd satelliteResidualVariance() const {
+    return (Q2t_.transpose() * Q2t_).diagonal().cwiseQuotient(w_.cwiseAbs2());
+  }
   // Per-satellite weights w_i in (0, 1] on the whitened errors (e_i → w_i e_i, the
   // clocks profiled out with the weighted columns): the robust loss of each
   // satellite as iteratively reweighted least squares across the smoother's updates

@@ -4,7 +4,7 @@
 // Model of satellite i (gnss/satellite_measurement.h, world frame w, Earth-fixed):
 //   ẏ_i = u_i · (v_w_sat_i − v_w_ant) + c·ḋt_rx + ε̇_i,
 //   v_w_ant = v_w + R_w_b (ω_b × l_b_ant),  u_i = (p_w_sat_i − p_w_ant)/|·|,
-// ẏ_i = −λ D_i + c·ḋt_sat_i. One oscillator drives every constellation, so one drift
+// ẏ_i = −λ D_i − Sagnac rate + c·ḋt_sat_i. One oscillator drives every constellation, so one drift
 // for all satellites; it is eliminated as the clock biases are in pseudorange_factor.h
 // (r = Q₂ᵀ e, Q₂ the complement of W·1), exact for a drift free at every epoch.
 // ω_b (measured rate − gyro bias at factor creation) is held fixed, as in
@@ -30,7 +30,7 @@ namespace rtfgo {
 struct RangeRateRow {
   Eigen::Vector3d p_w_sat_m = Eigen::Vector3d::Zero();    // satellite at transmit time, world frame, m
   Eigen::Vector3d v_w_sat_mps = Eigen::Vector3d::Zero();  // its Earth-fixed velocity, world frame, m/s
-  double y_mps = 0.0;                                     // −λ D + c·ḋt_sat, m/s
+  double y_mps = 0.0;                                     // −λ D − Sagnac rate + c·ḋt_sat, m/s
   double sigma_mps = 0.1;                                 // σ of y, m/s
 };
 
