@@ -221,6 +221,7 @@ TEST(SatelliteNoiseScale, LearnsTheVarianceBeyondTheConfiguredSigma) {
   std::normal_distribution<double> g(0.0, 2.0);
   const int n = 10;
   std::vector<gnss::SatelliteId> ids;
+  ids.reserve(n);
   for (int i = 0; i < n; ++i) ids.push_back({gnss::System::kGps, i + 1});
   Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, 15);
   for (int i = 0; i < n; ++i) H.block<1, 3>(i, 0) = randomVec(rng, 1.0).normalized().transpose();
