@@ -182,7 +182,7 @@ void Estimator::Impl::processSatellites(const gnss::SatelliteEpoch& epoch, std::
   updateNoiseScale(&pr_noise_scale, epoch.t_ns, pr_screen.keep, sats, e_pr, H_pr, w_pr, groups, P_pred);
   // The screen, the factors, their robust loss and the filter covariance keep the σ as
   // configured: weighting by the learnt scale lets the MEMS IMU drift, and a screen or
-  // loss widened by it lets NLOS satellites in (UrbanNav M8T: 9.4 / 5.0 m against
+  // loss widened by it lets NLOS satellites in (UrbanNav M8T: 9.1 / 5.0 m against
   // 78 / 48 m real time, docs/estimator.md). The scale makes the output covariance
   // honest instead (a consider term from it, below).
   auto rows = std::make_shared<SatelliteRows>();
