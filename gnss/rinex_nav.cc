@@ -10,6 +10,16 @@ namespace rtfgo::gnss {
 
 namespace {
 
+// An integer field written as a RINEX real: converted within int's range (a value out
+// of it, or NaN, from a corrupted record must not be undefined behaviour).
+int boundedInt(double v) {
+  if (!(v == v)) return 0;
+  if (v >= 2147483647.0) return 2147483647;
+  if (v <= -2147483648.0) return -2147483647 - 1;
+  return static_cast<int>(v);
+}
+
+
 using rinex::field;
 using rinex::LineReader;
 using rinex::parseInt;
@@ -90,7 +100,7 @@ bool decode(const SatelliteId& sat, TimeNs toc_ns, const double* d, KeplerEpheme
   e->af0_s = d[0];
   e->af1 = d[1];
   e->af2_per_s = d[2];
-  e->iode = static_cast<int>(d[3]);
+  e->iode = boundedInt(d[3]);
   e->crs = d[4];
   e->delta_n = d[5];
   e->m0 = d[6];
@@ -107,12 +117,12 @@ bool decode(const SatelliteId& sat, TimeNs toc_ns, const double* d, KeplerEpheme
   e->omega = d[17];
   e->omega_dot = d[18];
   e->idot = d[19];
-  e->data_sources = static_cast<int>(d[20]);
+  e->data_sources = boundedInt(d[20]);
   const double week = d[21];
   e->ura_m = d[23];
-  e->health = static_cast<int>(d[24]);
+  e->health = boundedInt(d[24]);
   e->tgd_s = {d[25], sat.system == System::kGps || sat.system == System::kQzss ? 0.0 : d[26]};
-  e->iodc = static_cast<int>(sat.system == System::kBeidou ? d[28] : d[26]);
+  e->iodc = boundedInt(sat.system == System::kBeidou ? d[28] : d[26]);
   e->fit_interval_h = sat.system == System::kBeidou ? 0.0 : d[28];
   if (!(e->sqrt_a >= 1000.0) || !(e->e >= 0.0 && e->e < 1.0)) {
     *why = "implausible orbit (sqrt(A) or e)";
