@@ -13,12 +13,11 @@ namespace {
 // An integer field written as a RINEX real: converted within int's range (a value out
 // of it, or NaN, from a corrupted record must not be undefined behaviour).
 int boundedInt(double v) {
-  if (!(v == v)) return 0;
+  if (std::isnan(v)) return 0;
   if (v >= 2147483647.0) return 2147483647;
   if (v <= -2147483648.0) return -2147483647 - 1;
   return static_cast<int>(v);
 }
-
 
 using rinex::field;
 using rinex::LineReader;
